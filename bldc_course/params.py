@@ -1,0 +1,275 @@
+"""Motor and drive parameters of the GBM2804H-100T gimbal motor, SI units throughout.
+
+Physical parameters (``MotorPars``, ``DrivePars``) are kept apart from the settings of a
+simulation (``SimCfg``), as motulator keeps ``...Pars`` apart from ``...Cfg``.  The
+defaults are the paper's Table I with the fixes of DESIGN.md section 1:
+
+* "7 poles" is read as 7 pole PAIRS (the motor is a 12N14P outrunner: 14 magnets);
+  ``P/2 = 3.5`` is not physical.
+* The paper's ``L`` is used as ``Ls = L - M`` (M is not given).
+* ``kt = 0.07 N m/A`` of Table I is inconsistent with ``ke``: energy conservation fixes the
+  per-phase torque constant to ``ke`` (two-phase, line-to-line: ``2 ke = 0.094 N m/A``).
+  The model is energy-consistent; ``TABLE_I["kt"]`` keeps the printed value for the lecture.
+* ``Vdc = 12 V`` (Table I) is the default, 18 V (the paper's text) is :func:`paper_text_drive`.
+
+Every value is validated in ``__post_init__``: a non-physical value is refused with a
+``ValueError`` naming the field, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+__all__ = [
+    "TABLE_I",
+    "MotorPars",
+    "DrivePars",
+    "SimCfg",
+    "paper_motor",
+    "paper_text_drive",
+    "line_to_line_ke_motor",
+    "ParameterError",
+]
+
+#: The paper's Table I exactly as printed (units as printed, converted to SI here).
+TABLE_I = {
+    "R": 5.6,  # ohm
+    "L": 0.92e-3,  # H
+    "ke": 0.047,  # V s/rad
+    "B": 550e-9,  # N m s/rad  ("550 nN.m.s")
+    "J": 480e-9,  # kg m^2     ("480 nN.m.s^2")
+    "P": 7,  # "Number of Poles"
+    "Vdc": 12.0,  # V (the text says 18 V)
+    "kt": 0.07,  # N m/A
+}
+
+EMF_SHAPES = ("trapezoidal", "sinusoidal")
+
+
+class ParameterError(ValueError):
+    """A parameter value that is not physical or not supported; the message says which."""
+
+
+def _check_real(owner, name, value, lo=None, hi=None, lo_open=True, hi_open=False, why=""):
+    """Refuse NaN, inf and values outside (lo, hi]; the message names field, value, range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(
+            f"{owner}.{name} = {value!r}: must be a real number{(' (' + why + ')') if why else ''}"
+        )
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{owner}.{name} = {value!r}: must be a finite number")
+    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
+    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
+    if bad_lo or bad_hi:
+        lo_s = "" if lo is None else (f"{lo:g} <{'' if lo_open else '='} ")
+        hi_s = "" if hi is None else (f" <{'' if hi_open else '='} {hi:g}")
+        rng = f"{lo_s}{name}{hi_s}"
+        raise ParameterError(
+            f"{owner}.{name} = {value!r}: allowed is {rng}{(' (' + why + ')') if why else ''}"
+        )
+
+
+@dataclass(frozen=True)
+class MotorPars:
+    """Physical parameters of a star-connected BLDC/PMSM motor without neutral wire.
+
+    Parameters
+    ----------
+    R : float
+        Phase resistance (ohm).
+    Ls : float
+        Synchronous phase inductance Ls = L - M (H).
+    ke : float
+        Per-phase peak back-EMF constant per mechanical speed (V s/rad); equals the
+        per-phase torque constant (N m/A): ``e_x = ke * omega * f_x(theta_e)``.
+    J : float
+        Rotor and load inertia (kg m^2).
+    B : float
+        Viscous friction coefficient (N m s/rad).
+    p : int
+        Number of pole PAIRS (-); ``theta_e = p * theta_m``.
+    emf_shape : str
+        Back-EMF shape ``f``: ``"trapezoidal"`` (flat +-1 over 120 electrical degrees,
+        linear ramps between) or ``"sinusoidal"``.
+    """
+
+    R: float = TABLE_I["R"]
+    Ls: float = TABLE_I["L"]
+    ke: float = TABLE_I["ke"]
+    J: float = TABLE_I["J"]
+    B: float = TABLE_I["B"]
+    p: int = TABLE_I["P"]
+    emf_shape: str = "trapezoidal"
+
+    def __post_init__(self):
+        o = "MotorPars"
+        _check_real(o, "R", self.R, lo=0.0, why="phase resistance in ohm")
+        _check_real(o, "Ls", self.Ls, lo=0.0, why="phase inductance in H")
+        _check_real(o, "ke", self.ke, lo=0.0, why="back-EMF constant in V s/rad")
+        _check_real(o, "J", self.J, lo=0.0, why="inertia in kg m^2")
+        _check_real(o, "B", self.B, lo=0.0, lo_open=False, why="friction in N m s/rad")
+        if (
+            isinstance(self.p, bool)
+            or not isinstance(self.p, (int, float))
+            or not math.isfinite(float(self.p))
+            or float(self.p) != int(self.p)
+            or int(self.p) < 1
+        ):
+            raise ParameterError(
+                f"MotorPars.p = {self.p!r}: the number of pole PAIRS must be a whole number "
+                ">= 1 (the paper's 'P = 7' counts pole pairs of a 14-magnet rotor)"
+            )
+        object.__setattr__(self, "p", int(self.p))
+        if self.emf_shape not in EMF_SHAPES:
+            raise ParameterError(
+                f"MotorPars.emf_shape = {self.emf_shape!r}: allowed are {', '.join(EMF_SHAPES)}"
+            )
+
+    # --- derived quantities (all SI) ---------------------------------------------------
+    @property
+    def kt(self) -> float:
+        """Per-phase torque constant (N m/A); equal to ``ke`` by energy conservation."""
+        return self.ke
+
+    @property
+    def tau_e(self) -> float:
+        """Electrical time constant Ls/R (s)."""
+        return self.Ls / self.R
+
+    def tau_em(self) -> float:
+        """Electromechanical time constant of six-step, J (2R) / (2 ke)^2 (s)."""
+        return self.J * 2 * self.R / (2 * self.ke) ** 2
+
+    def replace(self, **changes) -> MotorPars:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def scaled(self, **factors) -> MotorPars:
+        """A copy with fields multiplied by factors, e.g. ``scaled(R=1.2, J=0.8)``."""
+        return replace(self, **{k: getattr(self, k) * v for k, v in factors.items()})
+
+    def as_dict(self) -> dict:
+        """Fields as a plain dict (SI)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class DrivePars:
+    """The voltage-source inverter.
+
+    Parameters
+    ----------
+    Vdc : float
+        DC-link voltage (V).
+    f_pwm : float
+        PWM (and default control) frequency (Hz). The kernel locates events to
+        ``SimCfg.t_res`` (1 ns); a PWM period must hold at least 1000 of them so that
+        duty is resolved to 0.1 %: 1 Hz <= f_pwm <= 1 MHz.
+    """
+
+    Vdc: float = TABLE_I["Vdc"]
+    f_pwm: float = 20e3
+
+    def __post_init__(self):
+        _check_real("DrivePars", "Vdc", self.Vdc, lo=0.0, why="DC-link voltage in V")
+        _check_real(
+            "DrivePars",
+            "f_pwm",
+            self.f_pwm,
+            lo=1.0,
+            lo_open=False,
+            hi=1e6,
+            why="Hz; above 1 MHz the PWM period (< 1 us) cannot be resolved to 0.1 % duty "
+            "by the 1 ns event resolution",
+        )
+
+    @property
+    def T_pwm(self) -> float:
+        """PWM period (s)."""
+        return 1.0 / self.f_pwm
+
+    def replace(self, **changes) -> DrivePars:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class SimCfg:
+    """Settings of the simulation kernel (not physics).
+
+    Parameters
+    ----------
+    fidelity : str
+        ``"switching"`` (every PWM edge resolved exactly) or ``"average"``
+        (duty-cycle-averaged leg voltages).
+    dt_max : float
+        Longest sub-interval over which the back-EMF is frozen (s); intervals between
+        events (PWM edges, commutations, diode turn-off) longer than this are split.
+        Must not exceed the electrical time constant Ls/R.
+    t_res : float
+        Event resolution (s): events closer than this are merged.
+    """
+
+    fidelity: str = "switching"
+    dt_max: float = 25e-6
+    t_res: float = 1e-9
+
+    def __post_init__(self):
+        if self.fidelity not in ("switching", "average"):
+            raise ParameterError(
+                f"SimCfg.fidelity = {self.fidelity!r}: allowed are 'switching', 'average'"
+            )
+        _check_real("SimCfg", "dt_max", self.dt_max, lo=0.0, why="s")
+        _check_real("SimCfg", "t_res", self.t_res, lo=0.0, hi=1e-6, why="s")
+
+    def check_against(self, motor: MotorPars, drive: DrivePars) -> None:
+        """Refuse an integration step that cannot resolve the PWM or the electrics."""
+        if self.dt_max > motor.tau_e:
+            raise ParameterError(
+                f"SimCfg.dt_max = {self.dt_max:g} s: must not exceed the electrical time "
+                f"constant Ls/R = {motor.tau_e:g} s (the back-EMF is frozen over dt_max)"
+            )
+        if drive.T_pwm < 1000 * self.t_res:
+            raise ParameterError(
+                f"DrivePars.f_pwm = {drive.f_pwm:g} Hz: the PWM period {drive.T_pwm:g} s is "
+                f"shorter than 1000 event resolutions ({1000 * self.t_res:g} s)"
+            )
+
+    def replace(self, **changes) -> SimCfg:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+def paper_motor() -> MotorPars:
+    """The paper's Table I motor with DESIGN.md's fixes (7 pole pairs, Ls = L, kt = ke)."""
+    return MotorPars()
+
+
+def line_to_line_ke_motor() -> MotorPars:
+    """The other reading of ke: 0.047 V s/rad line-to-line, so per-phase ke = 0.0235 V s/rad.
+
+    Published data (KV about 206 rpm/V) point to this reading; the no-load speed doubles.
+    """
+    return MotorPars(ke=TABLE_I["ke"] / 2)
+
+
+def paper_text_drive() -> DrivePars:
+    """The paper's text variant of the drive: 18 V DC link, 20 kHz PWM."""
+    return DrivePars(Vdc=18.0)
+
+
+def field_units(cls) -> dict:
+    """Map field name -> unit string, parsed from the numpydoc of a parameter dataclass."""
+    units = {}
+    doc = cls.__doc__ or ""
+    lines = doc.splitlines()
+    for f in fields(cls):
+        for i, line in enumerate(lines):
+            if line.strip().startswith(f.name + " :") and i + 1 < len(lines):
+                desc = lines[i + 1]
+                if "(" in desc and ")" in desc:
+                    units[f.name] = desc[desc.rfind("(") + 1 : desc.rfind(")")]
+                break
+    return units
