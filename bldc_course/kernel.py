@@ -1,0 +1,474 @@
+"""The compiled simulation kernel: motor + inverter + controller, a batch at a time.
+
+One call simulates a batch of candidates (rows of ``cpar``) that share the motor, the
+drive, the load profile and the reference; ``numba.prange`` spreads the rows over the
+cores, and each row runs exactly the same code as it would alone, so a batch result is
+identical to simulating its rows one at a time.
+
+Time is cut into control periods (one PWM period by default).  At the start of period
+``k`` the controller samples the plant and computes the command that the PWM applies in
+period ``k + 1`` (a one-sample computation delay, as on a microcontroller); in period
+``k`` it applies the command computed at ``k - 1``.  Inside a period the PWM edges, the
+Hall commutations and the diode turn-offs cut the period into intervals that
+:mod:`bldc_course.plant` solves in closed form.
+
+Everything is passed as flat float arrays with the named indices below, so the kernel is
+one compiled function for every scheme and fidelity.  :mod:`bldc_course.simulate` builds
+them from the dataclasses; use that, not this module, from notebooks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from . import control as ctl
+from ._jit import jit, jit_parallel
+from .inverter import PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
+from .plant import emf_shape, hall_sector, phi1, phi2
+
+# ---- parameter vector P -------------------------------------------------------------
+P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
+P_SHAPE, P_DTMAX, P_TRES, P_LOCKED, P_FID, P_SCHEME = 8, 9, 10, 11, 12, 13
+P_TSTAT, P_DTOUT, P_W0, P_TH0, P_DIVERGE_I, P_DIVERGE_W = 14, 15, 16, 17, 18, 19
+P_NDIV = 20  # control periods per outer-loop (speed/position) sample
+N_P = 32
+
+SCHEME_SIX_STEP, SCHEME_FOC = 0, 1
+
+# ---- output channels, sampled every dt_out ------------------------------------------
+CH_IA, CH_IB, CH_IC, CH_W, CH_TH, CH_TE, CH_TEM, CH_TE2 = 0, 1, 2, 3, 4, 5, 6, 7
+CH_VA, CH_VB, CH_VC = 8, 9, 10
+CH_REF, CH_WREF, CH_CMD, CH_ID, CH_IQ, CH_IQREF, CH_SECTOR = 11, 12, 13, 14, 15, 16, 17
+N_CH = 18
+CHANNELS = (
+    "ia ib ic omega theta_m torque torque_mean torque_sq_mean va vb vc "
+    "theta_ref omega_ref command id iq iq_ref sector"
+).split()
+
+# ---- per-candidate statistics over the window [t_stat, t_end] ----------------------
+S_WINT, S_TEINT, S_TE2INT, S_IPEAK, S_TWIN, S_NINT, S_FAIL, S_TFAIL = 0, 1, 2, 3, 4, 5, 6, 7
+N_S = 8
+
+# ---- energies (J) over the whole run -------------------------------------------------
+E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_E = 9
+
+
+@jit
+def _mech(w0, s, beta, lam, A0, C0, el):
+    """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
+
+    Exact solution; ``el = exp(-lam s)`` is passed in (the currents need it too), and
+    ``exp(-beta s)`` comes from its series since beta s (B/J times a few us) is ~1e-5.
+    Returns ``(w(s), integral_0^s w)``; beta = B/J (1/s), lam = R/Ls (1/s).
+    """
+    x = beta * s
+    if x < 1e-3:
+        eb = 1.0 - x * (1.0 - x * (0.5 - x / 6.0))
+        p1b = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))
+        p2b = 0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x / 120.0))
+    else:
+        eb = math.exp(-x)
+        p1b = phi1(-x)
+        p2b = phi2(-x)
+    ls = lam * s
+    p1l = (1.0 - el) / ls if ls > 1e-8 else 1.0 - 0.5 * ls
+    den = beta - lam
+    w = w0 * eb + A0 * s * p1b + C0 * (el - eb) / den
+    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * s * (p1l - p1b) / den
+    return w, wi
+
+
+@jit
+def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, P, ctrl):
+    """Write output sample n (instantaneous values, bin means over the last dt_out)."""
+    out[n, CH_IA] = i0
+    out[n, CH_IB] = i1
+    out[n, CH_IC] = i2
+    out[n, CH_W] = w
+    out[n, CH_TH] = th / P[P_P]
+    out[n, CH_TE] = te
+    out[n, CH_TEM] = binte / dtout
+    out[n, CH_TE2] = binte2 / dtout
+    out[n, CH_VA] = va
+    out[n, CH_VB] = vb
+    out[n, CH_VC] = vc
+    rf, wr, cm, iqr = ctl.record_values(ctrl)
+    out[n, CH_REF] = rf
+    out[n, CH_WREF] = wr
+    out[n, CH_CMD] = cm
+    out[n, CH_IQREF] = iqr
+    idq = ctl.park(i0, i1, i2, th)
+    out[n, CH_ID] = idq[0]
+    out[n, CH_IQ] = idq[1]
+    out[n, CH_SECTOR] = hall_sector(th, 0.0)
+
+
+@jit
+def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
+    """Simulate one candidate over ``len(TL)`` control periods.
+
+    Parameters
+    ----------
+    P : float64[N_P]
+        Motor, drive and kernel settings (indices ``P_*``).
+    cpar : float64[:]
+        Controller settings shared by the batch (see :mod:`bldc_course.control`).
+    gains : float64[:]
+        This candidate's gains / open-loop command.
+    TL : float64[n_periods]
+        Load torque per control period (N m).
+    ref : float64[n_periods]
+        Position reference per control period (mechanical rad).
+    out : float64[n_out, N_CH]
+        Output samples at times ``n * P[P_DTOUT]``, written in place.
+    en : float64[N_E], st : float64[N_S], cstate : float64[ctl.N_STATE]
+        Energies, statistics and controller state, written in place.
+
+    Returns
+    -------
+    int
+        Number of output samples written before the end (or a divergence).
+
+    Notes
+    -----
+    Three nested loops: control periods, the PWM sub-periods of one period (fixed switch
+    state), and the intervals between events inside a sub-period.  They are written out in
+    one function on purpose: numba reference-counts every array passed to a call, and on
+    this hot path that cost more than the interval arithmetic.  The interval loop works on
+    scalars only.
+    """
+    R = P[P_R]
+    Ls = P[P_LS]
+    ke = P[P_KE]
+    J = P[P_J]
+    B = P[P_B]
+    p = P[P_P]
+    Vdc = P[P_VDC]
+    T = P[P_T]
+    shape = int(P[P_SHAPE])
+    dtmax = P[P_DTMAX]
+    tres = P[P_TRES]
+    locked = P[P_LOCKED] > 0.5
+    tstat = P[P_TSTAT]
+    dtout = P[P_DTOUT]
+    scheme = int(P[P_SCHEME])
+    fid = int(P[P_FID])
+    tau = Ls / R
+    lam = 1.0 / tau
+    beta = B / J
+    nmax = out.shape[0]
+    # state: phase currents (A), speed (rad/s), electrical angle (rad), time (s)
+    i0 = 0.0
+    i1 = 0.0
+    i2 = 0.0
+    w = P[P_W0]
+    th = P[P_TH0] * p
+    t = 0.0
+    binacc = np.zeros(2)
+    cmd = np.zeros(3)
+    cmd_next = np.zeros(3)
+    duties = np.zeros(3)
+    # the PWM schedule of one period: up to 7 sub-periods with a fixed switch state
+    sub_end = np.zeros(8)
+    sub_phase = np.zeros(8, dtype=np.int64)
+    sub_cv = np.zeros((8, 3))
+    edges = np.zeros(8)
+    nper = TL.shape[0]
+    for k in range(N_E):
+        en[k] = 0.0
+    for k in range(N_S):
+        st[k] = 0.0
+    en[E_KIN0] = 0.5 * J * w * w
+    ctl.reset(cstate, cpar, gains, P)
+    ctl.command(cstate, cpar, gains, P, 0.0, 0.0, 0.0, w, th, ref[0], 0, cmd)
+    _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, P, cstate)
+    nout = 1
+    c0 = 1
+    c1 = 1
+    c2 = 1
+    cv0 = 0.0
+    cv1 = 0.0
+    cv2 = 0.0
+    for k in range(nper):
+        t = k * T
+        # sample at the start of period k, compute the command for period k + 1
+        if k + 1 < nper:
+            ctl.command(cstate, cpar, gains, P, i0, i1, i2, w, th, ref[k + 1], k + 1, cmd_next)
+        nsub = 0
+        duty = 0.0
+        if scheme == SCHEME_SIX_STEP:
+            duty = min(1.0, max(-1.0, cmd[0]))
+            if fid == 1:
+                sub_end[0] = T
+                sub_phase[0] = PH_AVG
+                nsub = 1
+            else:
+                ton = abs(duty) * T
+                if ton > tres:
+                    sub_end[nsub] = ton
+                    sub_phase[nsub] = PH_ON
+                    nsub += 1
+                if T - ton > tres:
+                    sub_end[nsub] = T
+                    sub_phase[nsub] = PH_OFF
+                    nsub += 1
+        else:
+            svpwm_duties(cmd[0], cmd[1], cmd[2], Vdc, duties)
+            if fid == 1:
+                sub_end[0] = T
+                for j in range(3):
+                    sub_cv[0, j] = duties[j] * Vdc
+                nsub = 1
+            else:
+                # centre-aligned: leg j is high on [T(1-d)/2, T(1+d)/2]
+                edges[0] = 0.0
+                for j in range(3):
+                    edges[1 + 2 * j] = 0.5 * T * (1.0 - duties[j])
+                    edges[2 + 2 * j] = 0.5 * T * (1.0 + duties[j])
+                edges[7] = T
+                edges.sort()
+                for j in range(7):
+                    if edges[j + 1] - edges[j] <= tres:
+                        continue
+                    mid = 0.5 * (edges[j] + edges[j + 1])
+                    sub_end[nsub] = edges[j + 1]
+                    for q in range(3):
+                        on = abs(mid - 0.5 * T) < 0.5 * T * duties[q]
+                        sub_cv[nsub, q] = Vdc if on else 0.0
+                    nsub += 1
+        TLk = TL[k]
+        # acceleration predictor at the start of the period; later intervals reuse the end
+        # of the previous one
+        acc = 0.0
+        if not locked:
+            f0a, f0b, f0c = emf_shape(th, shape)
+            acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) / J
+        for j in range(nsub):
+            t_end = k * T + sub_end[j]
+            phase = sub_phase[j]
+            if scheme == SCHEME_FOC:
+                cv0 = sub_cv[j, 0]
+                cv1 = sub_cv[j, 1]
+                cv2 = sub_cv[j, 2]
+            while True:
+                rem = t_end - t
+                if rem <= tres:
+                    t = t_end
+                    break
+                h = min(rem, dtmax)
+                direction = 0.0
+                if w > 0.0 or (w == 0.0 and acc > 0.0):
+                    direction = 1.0
+                elif w < 0.0 or (w == 0.0 and acc < 0.0):
+                    direction = -1.0
+                if scheme == SCHEME_SIX_STEP:
+                    sector = hall_sector(th, direction)
+                    c0, c1, c2, cv0, cv1, cv2 = six_step_legs(sector, duty, phase, Vdc)
+                ev = 0
+                evx = -1
+                thb = 0.0
+                fa = 0.0
+                fb = 0.0
+                fc = 0.0
+                e0 = 0.0
+                e1 = 0.0
+                e2 = 0.0
+                n0 = n1 = n2 = d0 = d1 = d2 = 0
+                v0 = v1 = v2 = u0 = u1 = u2 = vn = 0.0
+                for _pass in range(2):
+                    wm = w + 0.5 * h * acc
+                    thm = th + p * h * (0.5 * w + 0.125 * h * acc)
+                    fa, fb, fc = emf_shape(thm, shape)
+                    e0 = ke * wm * fa
+                    e1 = ke * wm * fb
+                    e2 = ke * wm * fc
+                    n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
+                        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
+                    )
+                    # events located with this freeze; on the second pass (after a cut) an event of
+                    # the first pass stays the cause of the cut unless an earlier one appears
+                    hnew = h
+                    for xx in range(3):
+                        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
+                        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
+                        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
+                        if dx != 0 and ix != 0.0:
+                            ax = ux / R
+                            if ax * ix < 0.0:
+                                ts = tau * math.log(1.0 - ix / ax)
+                                if ts < hnew:
+                                    hnew = ts
+                                    ev = 1
+                                    evx = xx
+                    if scheme == SCHEME_SIX_STEP and direction != 0.0 and not locked:
+                        m0 = math.floor((th - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction)
+                        if direction > 0.0:
+                            thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
+                            dist = thb - th
+                        else:
+                            thb = math.pi / 6.0 + m0 * math.pi / 3.0
+                            dist = th - thb
+                        pw = p * w * direction
+                        pa = p * acc * direction
+                        disc = pw * pw + 2.0 * pa * dist
+                        if disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
+                            ts = 2.0 * dist / (pw + math.sqrt(disc))
+                            if ts < hnew:
+                                hnew = ts
+                                ev = 2
+                                evx = -1
+                    if hnew >= 0.5 * h or _pass == 1:
+                        h = hnew
+                        break
+                    h = hnew
+                if h < tres:
+                    h = tres
+                # ---- advance in closed form over [0, h] ----
+                oneE = -math.expm1(-h * lam)
+                E = 1.0 - oneE
+                oneE2 = oneE * (1.0 + E)
+                a0 = u0 / R
+                a1 = u1 / R
+                a2 = u2 / R
+                b0 = i0 - a0
+                b1 = i1 - a1
+                b2 = i2 - a2
+                ti = ke * (fa * a0 + fb * a1 + fc * a2)
+                dT = ke * (fa * b0 + fb * b1 + fc * b2)
+                q0 = a0 * h + b0 * tau * oneE
+                q1 = a1 * h + b1 * tau * oneE
+                q2 = a2 * h + b2 * tau * oneE
+                cu = (
+                    (a0 * a0 + a1 * a1 + a2 * a2) * h
+                    + 2.0 * (a0 * b0 + a1 * b1 + a2 * b2) * tau * oneE
+                    + (b0 * b0 + b1 * b1 + b2 * b2) * 0.5 * tau * oneE2
+                )
+                en[E_DC] += n0 * v0 * q0 + n1 * v1 * q1 + n2 * v2 * q2
+                en[E_CU] += R * cu
+                en[E_AIR] += e0 * q0 + e1 * q1 + e2 * q2
+                teint = ti * h + dT * tau * oneE
+                te2int = ti * ti * h + 2.0 * ti * dT * tau * oneE + dT * dT * 0.5 * tau * oneE2
+                A0 = 0.0
+                C0 = 0.0
+                w1 = 0.0
+                wint = 0.0
+                if not locked:
+                    A0 = (ti - TLk) / J
+                    C0 = dT / J
+                    w1, wint = _mech(w, h, beta, lam, A0, C0, E)
+                    # friction: integral of w^2 with w taken linear over the interval (|error| ~
+                    # h^2 |w w''| / 30: 1e-9 of the friction loss here)
+                    en[E_FR] += B * h / 3.0 * (w * w + w * w1 + w1 * w1)
+                    en[E_LOAD] += TLk * wint
+                # ---- output samples falling inside (t, t + h] ----
+                s_prev = 0.0
+                E_prev = 1.0
+                while nout < nmax and (nout * dtout) <= t + h + 0.5 * tres:
+                    s = min(max(nout * dtout - t, 0.0), h)
+                    Es = math.exp(-s * lam)
+                    binacc[0] += ti * (s - s_prev) + dT * tau * (E_prev - Es)
+                    binacc[1] += (
+                        ti * ti * (s - s_prev)
+                        + 2.0 * ti * dT * tau * (E_prev - Es)
+                        + dT * dT * 0.5 * tau * (E_prev * E_prev - Es * Es)
+                    )
+                    wsmp = 0.0
+                    wis = 0.0
+                    if not locked:
+                        wsmp, wis = _mech(w, s, beta, lam, A0, C0, Es)
+                    _record(
+                        out, nout, a0 + b0 * Es, a1 + b1 * Es, a2 + b2 * Es, wsmp, th + p * wis,
+                        ti + dT * Es, binacc[0], binacc[1], dtout,
+                        v0 if n0 == 1 else e0 + vn, v1 if n1 == 1 else e1 + vn,
+                        v2 if n2 == 1 else e2 + vn, P, cstate,
+                    )  # fmt: skip
+                    binacc[0] = 0.0
+                    binacc[1] = 0.0
+                    s_prev = s
+                    E_prev = Es
+                    nout += 1
+                binacc[0] += ti * (h - s_prev) + dT * tau * (E_prev - E)
+                binacc[1] += (
+                    ti * ti * (h - s_prev)
+                    + 2.0 * ti * dT * tau * (E_prev - E)
+                    + dT * dT * 0.5 * tau * (E_prev * E_prev - E * E)
+                )
+                # ---- new state ----
+                i0 = a0 + b0 * E
+                i1 = a1 + b1 * E
+                i2 = a2 + b2 * E
+                if ev == 1:
+                    # the diode current reached zero: exactly zero; the round-off left over goes to
+                    # the largest current, and a leg left with a round-off current is zero as well
+                    if evx == 0:
+                        i0 = 0.0
+                    elif evx == 1:
+                        i1 = 0.0
+                    else:
+                        i2 = 0.0
+                    r = i0 + i1 + i2
+                    if abs(i0) >= abs(i1) and abs(i0) >= abs(i2):
+                        i0 -= r
+                    elif abs(i1) >= abs(i2):
+                        i1 -= r
+                    else:
+                        i2 -= r
+                    if abs(i0) < 1e-12:
+                        i0 = 0.0
+                    if abs(i1) < 1e-12:
+                        i1 = 0.0
+                    if abs(i2) < 1e-12:
+                        i2 = 0.0
+                    r = i0 + i1 + i2
+                    if r != 0.0:
+                        if abs(i0) >= abs(i1) and abs(i0) >= abs(i2):
+                            i0 -= r
+                        elif abs(i1) >= abs(i2):
+                            i1 -= r
+                        else:
+                            i2 -= r
+                w = w1
+                th = th + p * wint
+                if not locked:
+                    acc = (ti + dT * E - B * w - TLk) / J
+                if ev == 2 and abs(th - thb) < 1e-6:
+                    # the commutation was located by a quadratic predictor: snap onto the boundary
+                    th = thb + 1e-9 * direction
+                if t >= tstat - 0.5 * tres:
+                    st[S_WINT] += wint
+                    st[S_TEINT] += teint
+                    st[S_TE2INT] += te2int
+                    st[S_TWIN] += h
+                    st[S_IPEAK] = max(st[S_IPEAK], max(abs(i0), max(abs(i1), abs(i2))))
+                t = t + h
+                st[S_NINT] += 1.0
+                if not (abs(i0) + abs(i1) + abs(i2) < P[P_DIVERGE_I] and abs(w) < P[P_DIVERGE_W]):
+                    st[S_FAIL] = 1.0
+                    st[S_TFAIL] = t
+                    break
+            if st[S_FAIL] != 0.0:
+                break
+        if st[S_FAIL] != 0.0:
+            break
+        for j in range(3):
+            cmd[j] = cmd_next[j]
+    # a failed run: hold the last sample to the end so every array stays finite
+    if nout > 0:
+        for n in range(nout, out.shape[0]):
+            for c in range(N_CH):
+                out[n, c] = out[nout - 1, c]
+    en[E_KIN1] = 0.5 * J * w * w
+    en[E_MAG1] = 0.5 * Ls * (i0 * i0 + i1 * i1 + i2 * i2)
+    return nout
+
+
+@jit_parallel
+def run_batch(P, cpar, gains, TL, ref, out, en, st, cstate):
+    """Simulate every row of ``gains`` (one candidate each) in parallel; see run_one."""
+    n = gains.shape[0]
+    for c in numba.prange(n):
+        run_one(P, cpar, gains[c], TL, ref, out[c], en[c], st[c], cstate[c])

@@ -1,0 +1,506 @@
+"""Objectives of the position-control tuning: pure functions of arrays, SI units.
+
+* ``f1`` = :func:`iae`, the integral of the absolute position error (rad s).
+* ``f2`` = :func:`torque_distortion`, the paper's "THD of the torque" made precise for a
+  torque that is not periodic and may average to zero (a move-and-hold trajectory).
+* :func:`thd` is the classical total harmonic distortion of a periodic signal, exact on
+  the textbook waveforms; with ``f1 <= f_cut < 2 f1`` :func:`torque_distortion` equals it.
+* :func:`safe_objectives` turns a failed candidate (NaN, inf, unstable) into finite,
+  dominated penalty values and a flag, so a NaN never reaches the Pareto front.
+* :func:`ripple_ratio` is the open-loop torque ripple (RMS of the AC part over the mean)
+  from exact window integrals.
+
+Nothing here knows about the simulation: each function takes arrays (1-D, or 2-D with one
+row per candidate) and returns numbers. Bad arguments raise ``ValueError`` naming the
+argument, the value and what is allowed. Non-finite values in a candidate's *outcome*
+(``measured`` of :func:`iae`, ``torque`` of :func:`torque_distortion`) are not an error:
+that row's result is NaN, which :func:`safe_objectives` then penalises.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+__all__ = [
+    "F_CUT_DEFAULT",
+    "PENALTY_IAE",
+    "PENALTY_THD",
+    "iae",
+    "thd",
+    "torque_distortion",
+    "safe_objectives",
+    "ripple_ratio",
+]
+
+#: Default cutoff of :func:`torque_distortion` between demanded torque and ripple (Hz).
+#:
+#: Below it lies the torque the motion demands: the reference changes every 0.1 s (10 Hz)
+#: and the closed position loop has a bandwidth of a few Hz to about 20 Hz, so the
+#: accelerating, braking and holding torque has its energy below a few tens of Hz.
+#: Above it lies the ripple: six-step commutation ripple at ``6 p omega / (2 pi)`` Hz
+#: (p = 7 pole pairs: 6.68 Hz per rad/s of mechanical speed, 334 Hz at 50 rad/s), the
+#: 20 kHz PWM ripple and current-loop ringing. 50 Hz separates the two for speeds above
+#: ``50 * 2 pi / (6 p) = 7.5 rad/s``; below that speed the commutation ripple is slow
+#: enough to count as demanded torque, which the notebooks show.
+F_CUT_DEFAULT = 50.0
+
+#: Penalty for f1 of a failed candidate (rad s). A position error cannot grow faster than
+#: the no-load speed (about 128 rad/s at 12 V, 255 rad/s with the line-to-line reading of
+#: ke), so a finite run of seconds stays orders of magnitude below this value.
+PENALTY_IAE = 1.0e6
+
+#: Penalty for f2 (and cap of :func:`torque_distortion`, :func:`ripple_ratio`) (-).
+PENALTY_THD = 1.0e6
+
+# An energy below this fraction of the record's total energy is rounding noise (-).
+_REL_ENERGY_FLOOR = 1e-24
+# Tolerance (samples) for "a whole number of periods spans a whole number of samples".
+_SAMPLE_TOL = 1e-6
+
+
+# --- argument checks ------------------------------------------------------------------
+def _positive_finite(name, value):
+    """Refuse a value that is not a finite real number > 0; return it as float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} = {value!r}: must be a real number")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
+    return v
+
+
+def _signal(name, x, n=None, finite=True):
+    """Return ``x`` as a float array of 1 or 2 dimensions (rows = candidates)."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim not in (1, 2):
+        raise ValueError(
+            f"{name} has shape {a.shape}: must be 1-D (samples) or 2-D (candidates x samples)"
+        )
+    if n is not None and a.shape[-1] != n:
+        raise ValueError(f"{name} has {a.shape[-1]} samples per row: must have {n} (as t)")
+    if finite and not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or inf: all samples must be finite")
+    return a
+
+
+# --- f1 ---------------------------------------------------------------------------------
+def iae(t, reference, measured):
+    """Integral of the absolute error, ``integral |reference - measured| dt``.
+
+    The error ``e`` is taken as piecewise linear between samples and ``|e|`` is integrated
+    exactly: the trapezoidal rule on ``|e|``, with a zero crossing inside an interval
+    located so that the rule does not bridge it (for ``e = [-1, 1]`` over 1 s the result
+    is 0.5, not 1). Without sign changes this is the plain trapezoidal rule.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), finite and strictly increasing, n >= 2; need not be uniform.
+    reference : array_like, shape (n,) or (k, n)
+        Reference, e.g. the mechanical position reference (rad); finite. A 1-D reference
+        is shared by all rows of a 2-D ``measured``.
+    measured : array_like, shape (n,) or (k, n)
+        Measured value, e.g. the mechanical position (rad), one row per candidate.
+        Non-finite samples are allowed and make that row's result NaN.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (k,)
+        The integral (unit of the signal times s: rad s for positions); a float when both
+        inputs are 1-D, otherwise one value per row.
+
+    Raises
+    ------
+    ValueError
+        If ``t`` is not finite, not strictly increasing or shorter than 2 samples, if the
+        shapes do not match, or if ``reference`` is not finite.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError(f"t has shape {t.shape}: must be 1-D with at least 2 samples")
+    if not np.all(np.isfinite(t)):
+        raise ValueError("t contains NaN or inf: sample times must be finite")
+    dt = np.diff(t)
+    if not np.all(dt > 0):
+        i = int(np.argmin(dt > 0))
+        raise ValueError(
+            f"t must be strictly increasing: t[{i + 1}] = {t[i + 1]!r} <= t[{i}] = {t[i]!r}"
+        )
+    r = _signal("reference", reference, n=t.size)
+    m = _signal("measured", measured, n=t.size, finite=False)
+    if r.ndim == 2 and m.ndim == 2 and r.shape[0] != m.shape[0]:
+        raise ValueError(
+            f"reference has {r.shape[0]} rows and measured {m.shape[0]}: must be equal "
+            "(or give a 1-D reference shared by all rows)"
+        )
+    with np.errstate(invalid="ignore", over="ignore"):
+        e = r - m
+        a0, a1 = np.abs(e[..., :-1]), np.abs(e[..., 1:])
+        same = np.sign(e[..., :-1]) * np.sign(e[..., 1:]) >= 0
+        s = a0 + a1
+        # across a zero crossing the two triangles have area (a0^2 + a1^2) / (2 (a0 + a1)) dt
+        cross = np.divide(a0 * a0 + a1 * a1, 2.0 * s, out=np.full_like(s, np.nan), where=s > 0)
+        area = np.where(same, 0.5 * s, cross) * dt
+        out = np.sum(area, axis=-1)
+    if out.ndim == 0:
+        return float(out)
+    return out
+
+
+# --- classical THD ----------------------------------------------------------------------
+def thd(x, fs, f1, n_harmonics=None):
+    """Classical total harmonic distortion ``sqrt(sum_{h=2..N} X_h^2) / X_1`` (a ratio).
+
+    ``X_h`` is the amplitude of harmonic ``h`` of the fundamental ``f1``; the DC part is
+    ignored. The amplitudes are read from the DFT bins of a record of whole periods, where
+    every harmonic falls exactly on a bin, so a periodic signal whose harmonics lie below
+    fs/2 gives its THD to rounding.
+
+    Record handling (leakage): the function uses the last ``M`` samples of ``x`` (the end
+    of a record is the most settled) where ``M = K fs / f1`` spans the largest whole
+    number ``K`` of periods that is also a whole number of samples (to 1e-6 sample). If no
+    such ``K >= 1`` fits in the record (``fs / f1`` not commensurate), ``M`` is rounded to
+    the nearest sample for the largest ``K`` that fits and a ``RuntimeWarning`` says so: the
+    leakage error is then of the order of ``0.5 / M`` of the fundamental. A record shorter
+    than one period is refused.
+
+    Textbook values: a square wave has THD ``sqrt(pi^2/8 - 1) = 0.48343``, a triangle
+    ``sqrt(pi^4/96 - 1) = 0.12115`` and a sawtooth ``sqrt(pi^2/6 - 1) = 0.80308``, with
+    harmonics to infinity. A *sampled* waveform carries its harmonics above fs/2 aliased
+    onto lower ones; sampled at bin centres with 4096 samples per period and all harmonics
+    below fs/2 included, this function gives the three values to within 5e-7 (the error
+    falls as ``(f1/fs)^2``; at 64 samples per period it is about 1e-3).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (k, n)
+        Uniformly sampled signal (any unit), finite; one row per signal if 2-D.
+    fs : float
+        Sampling rate (Hz).
+    f1 : float
+        Fundamental frequency (Hz), ``0 < f1 < fs/2``.
+    n_harmonics : int, optional
+        Highest harmonic order ``N`` included (``N >= 2`` and ``N f1 < fs/2``). Default:
+        every harmonic strictly below fs/2 (a harmonic exactly at fs/2 has no defined
+        amplitude and is left out).
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (k,)
+        THD as a ratio (not percent); one value per row for a 2-D ``x``.
+
+    Raises
+    ------
+    ValueError
+        On a non-finite ``x``, ``fs <= 0``, ``f1 <= 0`` or ``f1 >= fs/2``, a record shorter
+        than one period, an out-of-range ``n_harmonics``, or a zero fundamental.
+    """
+    fs = _positive_finite("fs", fs)
+    if isinstance(f1, bool) or not isinstance(f1, (int, float, np.integer, np.floating)):
+        raise ValueError(f"f1 = {f1!r}: must be a real number (Hz)")
+    f1 = float(f1)
+    if not math.isfinite(f1) or f1 <= 0.0 or f1 >= fs / 2:
+        raise ValueError(
+            f"f1 = {f1!r} Hz: allowed is 0 < f1 < fs/2 = {fs / 2:g} Hz (the fundamental "
+            "must be sampled at least twice per period)"
+        )
+    a = _signal("x", x)
+    n = a.shape[-1]
+    P = fs / f1  # samples per period
+    k_max = math.floor(n / P + 1e-9)
+    if k_max < 1:
+        raise ValueError(
+            f"x holds {n} samples = {n / P:.3g} periods of f1 = {f1:g} Hz at fs = {fs:g} Hz: "
+            "need at least one whole period"
+        )
+    ks = np.arange(k_max, 0, -1)
+    m = ks * P
+    exact = np.abs(m - np.rint(m)) <= _SAMPLE_TOL
+    if np.any(exact):
+        K = int(ks[np.argmax(exact)])
+    else:
+        K = k_max
+        warnings.warn(
+            f"thd: fs/f1 = {P:.9g} samples per period; no whole number of periods in the "
+            f"record is a whole number of samples, so {K} periods are rounded to "
+            f"{int(np.rint(K * P))} samples (leakage error of order {0.5 / (K * P):.1g})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    M = int(np.rint(K * P))
+    h_max = math.ceil(M / (2 * K)) - 1  # highest h with h K < M / 2
+    if n_harmonics is None:
+        N = h_max
+    else:
+        if (
+            isinstance(n_harmonics, bool)
+            or not isinstance(n_harmonics, (int, np.integer))
+            or not 2 <= n_harmonics <= h_max
+        ):
+            raise ValueError(
+                f"n_harmonics = {n_harmonics!r}: allowed is a whole number 2 <= n_harmonics "
+                f"<= {h_max} (harmonics must lie below fs/2 = {fs / 2:g} Hz)"
+            )
+        N = int(n_harmonics)
+    if N < 2:
+        raise ValueError(
+            f"f1 = {f1:g} Hz at fs = {fs:g} Hz leaves no harmonic below fs/2: "
+            "allowed is f1 < fs/4 for a THD"
+        )
+    seg = a[..., n - M :]
+    X = np.abs(np.fft.rfft(seg, axis=-1))
+    fund = X[..., K]
+    harm = X[..., 2 * K : N * K + 1 : K]
+    scale = np.sqrt(M * np.sum(seg * seg, axis=-1))  # = sqrt(sum |X_full|^2) by Parseval
+    if np.any(fund <= 1e-12 * scale) or np.any(scale == 0):
+        raise ValueError(
+            f"x has no component at f1 = {f1:g} Hz: the THD of a zero fundamental is undefined"
+        )
+    out = np.sqrt(np.sum(harm * harm, axis=-1)) / fund
+    if out.ndim == 0:
+        return float(out)
+    return out
+
+
+# --- f2 ---------------------------------------------------------------------------------
+def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
+    """Torque distortion f2: ripple energy over demanded energy, ``sqrt(E_high / E_low)``.
+
+    Definition. Remove the mean of the torque (DC is excluded, as in the classical THD),
+    take its one-sided energy spectrum (``rfft`` scaled by Parseval, so the bins add up
+    to ``integral (T - mean)^2 dt`` in N^2 m^2 s) and split it at ``f_cut``::
+
+        E_low  = energy in 0 < f <= f_cut       (the torque the motion demands)
+        E_high = energy in f > f_cut            (ripple)
+        f2     = sqrt(E_high / E_low)
+
+    Rationale. The paper ranks gains by the "THD of the torque", but a move-and-hold
+    torque has no fundamental and may average to zero, so harmonics of what? The low band
+    plays the fundamental's role: accelerating, braking and holding against a load is
+    what the motion needs and lies below the position loop's bandwidth; commutation ripple,
+    PWM ripple and current-loop ringing lie above. For a periodic torque with fundamental
+    ``f1``, a record of whole periods and ``f1 <= f_cut < 2 f1`` the low band holds exactly
+    the fundamental and f2 equals :func:`thd` (all harmonics below fs/2; a component
+    exactly at fs/2, which :func:`thd` leaves out, counts here as ripple). See
+    :data:`F_CUT_DEFAULT` for the choice of the cutoff.
+
+    Bin means. ``torque`` is a uniformly sampled series of BIN MEANS: sample ``j`` is the
+    exact mean of the torque over ``[j/fs, (j+1)/fs)``, as the simulation kernel computes
+    it. Averaging hides the ripple inside a bin (with fs = f_pwm, all of the PWM ripple).
+    Without ``torque_sq`` the series is split as given (the formula above), which is what
+    equals :func:`thd`. With ``torque_sq``, the exact bin mean of torque^2, the split is
+    of the energy of the continuous torque, independent of ``fs``::
+
+        E_total = sum((torque - mean)^2) / fs + sum(torque_sq - torque^2) / fs   (exact)
+        E_low   = sum over bins 0 < f_k <= f_cut of  E_k / sinc(f_k / fs)^2
+        E_high  = max(E_total - E_low, 0)
+
+    The second term of ``E_total`` is the intra-bin energy. Most of it is ripple above
+    fs/2, but it also holds the slope of the slow torque inside each bin: a component at
+    ``f`` loses the factor ``sinc(f/fs)^2`` of its energy to it (the box response of the
+    bin average), about ``(pi f/fs)^2 / 3``. Adding the intra-bin energy to E_high as it
+    is would put a floor of about ``(pi f/fs) / sqrt(3)`` under f2 (0.9 % at fs = 1 kHz
+    for a 5 Hz move, 0.05 % at 20 kHz) and make f2 depend on the output rate; dividing
+    the low band by the box response gives that energy back to E_low. It is exact for a
+    torque whose content in the low band does not come from aliases of frequencies
+    above fs - f_cut (a torque ripple that is periodic within each bin aliases nowhere).
+
+    No motion. If E_low is zero (to rounding: below 1e-24 of the record's total energy)
+    the ratio is undefined; the result is then :data:`PENALTY_THD`, never NaN or inf, and
+    every result is capped at it. :func:`safe_objectives` flags such a value as failed.
+
+    Parameters
+    ----------
+    torque : array_like, shape (n,) or (k, n)
+        Bin means of the electromagnetic torque (N m) at rate ``fs``, one row per
+        candidate. Non-finite samples make that row's result NaN.
+    fs : float
+        Sample (bin) rate (Hz).
+    f_cut : float, optional
+        Cutoff between demanded torque and ripple (Hz), ``0 < f_cut < fs/2``, and at least
+        one DFT bin ``fs/n`` of the record: ``f_cut >= fs/n``. Default
+        :data:`F_CUT_DEFAULT`.
+    torque_sq : array_like, shape of ``torque``, optional
+        Bin means of torque^2 (N^2 m^2). Must not fall below ``torque**2`` by more than
+        rounding (mean of squares >= square of mean). Given, f2 measures the continuous
+        torque (see above); omitted, the series as sampled.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (k,)
+        f2 (-), in ``[0, PENALTY_THD]`` or NaN for a non-finite row; one value per row.
+
+    Raises
+    ------
+    ValueError
+        On a bad ``fs`` or ``f_cut``, a record too short to hold a bin below ``f_cut``,
+        mismatched shapes, or a ``torque_sq`` below ``torque**2``.
+    """
+    fs = _positive_finite("fs", fs)
+    if isinstance(f_cut, bool) or not isinstance(f_cut, (int, float, np.integer, np.floating)):
+        raise ValueError(f"f_cut = {f_cut!r}: must be a real number (Hz)")
+    f_cut = float(f_cut)
+    if not math.isfinite(f_cut) or not 0.0 < f_cut < fs / 2:
+        raise ValueError(f"f_cut = {f_cut!r} Hz: allowed is 0 < f_cut < fs/2 = {fs / 2:g} Hz")
+    x = _signal("torque", torque, finite=False)
+    n = x.shape[-1]
+    k_cut = math.floor(f_cut * n / fs + 1e-9)  # highest bin index in the low band
+    if k_cut < 1:
+        raise ValueError(
+            f"f_cut = {f_cut:g} Hz is below the frequency resolution fs/n = {fs / n:g} Hz of "
+            f"a record of n = {n} samples: need a record of at least 1/f_cut = "
+            f"{1 / f_cut:g} s"
+        )
+    with np.errstate(invalid="ignore", over="ignore"):
+        if torque_sq is None:
+            intra = np.zeros(x.shape[:-1])
+        else:
+            sq = np.asarray(torque_sq, dtype=float)
+            if sq.shape != x.shape:
+                raise ValueError(
+                    f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
+                )
+            var = sq - x * x
+            tol = 1e-9 * np.maximum(np.abs(sq), x * x)
+            bad = var < -tol
+            if np.any(bad):
+                j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+                raise ValueError(
+                    f"torque_sq{list(j)} = {sq[j]!r} < torque{list(j)}**2 = {x[j] ** 2!r}: a "
+                    "bin mean of torque^2 cannot be below the square of the bin mean"
+                )
+            intra = np.sum(np.maximum(var, 0.0), axis=-1) / fs
+        total = np.sum(x * x, axis=-1) / fs + intra  # with DC: the scale of rounding
+        xc = x - np.mean(x, axis=-1, keepdims=True)
+        X = np.fft.rfft(xc, axis=-1)
+        w = np.full(X.shape[-1], 2.0)
+        w[0] = 1.0
+        if n % 2 == 0:
+            w[-1] = 1.0
+        E = w * (X.real**2 + X.imag**2) / (n * fs)  # energy per bin (N^2 m^2 s)
+        if torque_sq is None:
+            e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
+            e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
+        else:
+            box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2  # |H(f_k)|^2 of the bin mean
+            e_low = np.sum(E[..., 1 : k_cut + 1] / box, axis=-1)
+            e_ac = np.sum(xc * xc, axis=-1) / fs + intra
+            e_high = np.maximum(e_ac - e_low, 0.0)
+        silent = e_low <= _REL_ENERGY_FLOOR * total
+        ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
+        out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
+        out = np.where(np.isfinite(total), out, np.nan)
+    if out.ndim == 0:
+        return float(out)
+    return out
+
+
+# --- failed candidates ------------------------------------------------------------------
+def safe_objectives(f1, f2, ok=None):
+    """Finite objectives for every candidate, with failed ones penalised and flagged.
+
+    A candidate has failed if ``ok`` is False for it (the simulation reported a diverged
+    or aborted run), if either objective is NaN, inf or negative, or if it reaches its
+    penalty (:data:`PENALTY_IAE`, :data:`PENALTY_THD`; :func:`torque_distortion` returns
+    the latter for a torque without motion). A failed candidate gets BOTH penalties, so
+    every sane candidate dominates it; no NaN or inf is returned and nothing raises.
+
+    The tuning layer also turns ``failed`` into a constraint violation, e.g.
+    ``out["G"] = np.where(failed, 1.0, -1.0)``: pymoo ranks infeasible candidates after
+    every feasible one, while a NaN objective would poison the non-dominated sorting
+    and the crowding distance of a whole population.
+
+    Parameters
+    ----------
+    f1 : array_like
+        Position objective per candidate (rad s), e.g. from :func:`iae`.
+    f2 : array_like
+        Torque objective per candidate (-), e.g. from :func:`torque_distortion`.
+    ok : array_like of bool, optional
+        True where the simulation of the candidate succeeded. Default: all True.
+
+    Returns
+    -------
+    f1 : numpy.ndarray
+        Finite f1 (rad s), ``PENALTY_IAE`` where failed.
+    f2 : numpy.ndarray
+        Finite f2 (-), ``PENALTY_THD`` where failed.
+    failed : numpy.ndarray of bool
+        True for a failed candidate. All three share the broadcast shape of the inputs.
+    """
+    with np.errstate(invalid="ignore"):
+        a = np.asarray(f1, dtype=float)
+        b = np.asarray(f2, dtype=float)
+        good = np.ones((), dtype=bool) if ok is None else np.asarray(ok, dtype=bool)
+        a, b, good = np.broadcast_arrays(a, b, good)
+        failed = (
+            ~good
+            | ~np.isfinite(a)
+            | ~np.isfinite(b)
+            | (a < 0)
+            | (b < 0)
+            | (a >= PENALTY_IAE)
+            | (b >= PENALTY_THD)
+        )
+        return (
+            np.where(failed, PENALTY_IAE, a),
+            np.where(failed, PENALTY_THD, b),
+            np.array(failed),
+        )
+
+
+# --- open-loop ripple -------------------------------------------------------------------
+def ripple_ratio(torque_mean, torque_sq_mean):
+    """Relative torque ripple, RMS of (torque - mean) over |mean|, from exact integrals.
+
+    Over a window, with ``m`` the mean torque and ``ms`` the mean of torque^2 (both exact
+    integrals divided by the window length, as the kernel accumulates them)::
+
+        ripple = sqrt(max(ms - m^2, 0)) / |m|
+
+    ``max(., 0)`` absorbs rounding; the difference cancels, so a ripple below about 1e-8
+    is not resolved. For a window of uniform bins, pass ``tau.mean()`` and
+    ``tau_sq.mean()`` of the bin means. Where ``m == 0`` the relative ripple is undefined
+    and the result is :data:`PENALTY_THD` (finite); every result is capped at it.
+
+    Parameters
+    ----------
+    torque_mean : array_like
+        Mean torque over the window (N m).
+    torque_sq_mean : array_like
+        Mean of torque^2 over the window (N^2 m^2), >= ``torque_mean**2`` up to rounding.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Ripple ratio (-), elementwise over the broadcast inputs.
+
+    Raises
+    ------
+    ValueError
+        If an input is not finite or the mean of squares is below the squared mean by
+        more than rounding (1e-9 relative).
+    """
+    m = np.asarray(torque_mean, dtype=float)
+    ms = np.asarray(torque_sq_mean, dtype=float)
+    for name, v in (("torque_mean", m), ("torque_sq_mean", ms)):
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} contains NaN or inf: must be finite")
+    m, ms = np.broadcast_arrays(m, ms)
+    var = ms - m * m
+    bad = var < -1e-9 * np.maximum(np.abs(ms), m * m)
+    if np.any(bad):
+        i = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        raise ValueError(
+            f"torque_sq_mean = {ms[i]!r} < torque_mean**2 = {m[i] ** 2!r}: a mean of squares "
+            "cannot be below the square of the mean"
+        )
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        r = np.sqrt(np.maximum(var, 0.0)) / np.abs(m)
+    out = np.where(m == 0, PENALTY_THD, np.minimum(r, PENALTY_THD))
+    if out.ndim == 0:
+        return float(out)
+    return out

@@ -1,0 +1,344 @@
+"""Compose motor, inverter and controller, run the compiled kernel, return a ``Result``.
+
+``run_open_loop`` drives the motor with a fixed command (a signed duty for six-step, a
+rotor-frame voltage vector for three-leg modulation), for the model lectures and the
+reference figures.  Closed-loop simulation (cascaded position control) is
+:func:`bldc_course.simulate.simulate`, built on the same kernel call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import control as ctl
+from . import kernel as K
+from .params import DrivePars, MotorPars, ParameterError, SimCfg
+from .plant import SHAPE_CODES
+
+__all__ = ["Result", "run_open_loop", "SCHEMES", "FIDELITIES"]
+
+SCHEMES = {"six-step": K.SCHEME_SIX_STEP, "foc": K.SCHEME_FOC}
+FIDELITIES = {"switching": 0, "average": 1}
+
+
+@dataclass
+class Result:
+    """Time series and figures of one simulation (a batch of candidates).
+
+    Every time series is an array of shape ``(n_candidates, n_samples)`` (or
+    ``(n_samples,)`` when a single candidate was simulated), sampled at ``t`` (s).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times (s).
+    ia, ib, ic : numpy.ndarray
+        Phase currents (A).
+    omega : numpy.ndarray
+        Mechanical speed (rad/s).
+    theta_m : numpy.ndarray
+        Mechanical angle (rad).
+    torque : numpy.ndarray
+        Electromagnetic torque at the sample instant (N m).
+    torque_mean, torque_sq_mean : numpy.ndarray
+        Exact mean of the torque (N m) and of its square (N^2 m^2) over the bin that ends
+        at each sample (closed form, independent of the sampling rate).
+    va, vb, vc : numpy.ndarray
+        Terminal voltages from the DC-link minus rail (V); a floating terminal shows
+        ``e_x + v_n``.
+    theta_ref, omega_ref, command, id, iq, iq_ref : numpy.ndarray
+        Position reference (rad), speed reference (rad/s), the controller's output (duty
+        (-) for six-step, q voltage (V) or current (A) for FOC), d and q currents (A),
+        q-current reference (A).
+    sector : numpy.ndarray
+        Hall sector 0..5 (-).
+    energy : dict
+        Energies over the run (J): ``dc`` drawn from the DC link, ``copper`` loss,
+        ``friction`` loss, ``load`` work, change of ``kinetic`` and ``magnetic`` energy,
+        and ``residual`` = dc minus the other five.
+    stats : dict
+        Over the statistics window (the last half by default): ``speed_mean`` (rad/s),
+        ``current_peak`` (A), ``torque_mean`` (N m), ``torque_rms`` (N m),
+        ``torque_ripple`` (-, RMS of torque minus its mean over |mean|), ``failed``
+        (bool, the run diverged), ``n_intervals`` (-).
+    """
+
+    t: np.ndarray
+    series: dict
+    energy: dict
+    stats: dict
+    window: tuple
+    settings: dict = field(default_factory=dict)
+    single: bool = False
+
+    def __getattr__(self, name):
+        series = self.__dict__.get("series", {})
+        if name in series:
+            return series[name]
+        raise AttributeError(name)
+
+    def __dir__(self):
+        return list(super().__dir__()) + list(self.series)
+
+    def summary(self, k: int = 0) -> dict:
+        """The scalar figures of candidate k as a plain dict (SI units)."""
+
+        def pick(x):
+            a = np.asarray(x)
+            return a.item() if a.ndim == 0 else a[k].item()
+
+        out = {
+            key: pick(self.stats[key])
+            for key in (
+                "speed_mean",
+                "current_peak",
+                "torque_mean",
+                "torque_ripple",
+            )
+        }
+        out["failed"] = bool(pick(self.stats["failed"]))
+        out["energy"] = {key: pick(v) for key, v in self.energy.items()}
+        return out
+
+
+def _check_duration(duration, drive):
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
+        raise ParameterError(f"duration = {duration!r}: must be a number of seconds > 0")
+    if not math.isfinite(duration) or duration <= 0:
+        raise ParameterError(f"duration = {duration!r}: must be a finite time > 0 s")
+    n = int(round(duration / drive.T_pwm))
+    if n < 2:
+        raise ParameterError(
+            f"duration = {duration!r} s: must span at least two PWM periods ({2 * drive.T_pwm:g} s)"
+        )
+    if n > 200_000_000:
+        raise ParameterError(f"duration = {duration!r} s: more than 2e8 PWM periods")
+    return n
+
+
+def _finite(name, value, lo=None, hi=None):
+    a = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} = {value!r}: must be finite numbers")
+    if lo is not None and np.any(a < lo) or hi is not None and np.any(a > hi):
+        raise ParameterError(f"{name} = {value!r}: allowed is {lo:g} <= {name} <= {hi:g}")
+    return a
+
+
+def _load_profile(load_torque, n_periods, T):
+    tk = np.arange(n_periods) * T
+    if callable(load_torque):
+        TL = np.asarray(load_torque(tk), dtype=float) * np.ones(n_periods)
+    else:
+        TL = np.full(n_periods, float(_finite("load_torque", load_torque)))
+    if not np.all(np.isfinite(TL)):
+        raise ParameterError("load_torque: the profile contains NaN or inf")
+    return TL
+
+
+def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0=0.0,
+            t_stat=0.0, dt_out=None) -> np.ndarray:  # fmt: skip
+    """The kernel's parameter vector (see ``kernel.P_*``)."""
+    cfg.check_against(motor, drive)
+    P = np.zeros(K.N_P)
+    P[K.P_R] = motor.R
+    P[K.P_LS] = motor.Ls
+    P[K.P_KE] = motor.ke
+    P[K.P_J] = motor.J
+    P[K.P_B] = motor.B
+    P[K.P_P] = motor.p
+    P[K.P_VDC] = drive.Vdc
+    P[K.P_T] = drive.T_pwm
+    P[K.P_SHAPE] = SHAPE_CODES[motor.emf_shape]
+    P[K.P_DTMAX] = cfg.dt_max
+    P[K.P_TRES] = cfg.t_res
+    P[K.P_LOCKED] = 1.0 if locked_rotor else 0.0
+    P[K.P_FID] = FIDELITIES[cfg.fidelity]
+    P[K.P_SCHEME] = SCHEMES[scheme]
+    P[K.P_TSTAT] = t_stat
+    P[K.P_DTOUT] = drive.T_pwm if dt_out is None else dt_out
+    P[K.P_W0] = omega0
+    P[K.P_TH0] = theta0
+    # divergence guards: 200x the locked-rotor current, 100x the no-load speed
+    P[K.P_DIVERGE_I] = 200.0 * drive.Vdc / (2.0 * motor.R) * 3.0
+    P[K.P_DIVERGE_W] = 100.0 * drive.Vdc / (2.0 * motor.ke)
+    P[K.P_NDIV] = 1.0
+    return P
+
+
+def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
+    """Call the compiled kernel; returns (out, energy, stats) arrays, batch-shaped."""
+    gains = np.ascontiguousarray(np.atleast_2d(np.asarray(gains, dtype=float)))
+    nc = gains.shape[0]
+    out = np.zeros((nc, n_out, K.N_CH))
+    en = np.zeros((nc, K.N_E))
+    st = np.zeros((nc, K.N_S))
+    cs = np.zeros((nc, ctl.N_STATE))
+    if nc == 1:
+        K.run_one(P, cpar, gains[0], TL, ref, out[0], en[0], st[0], cs[0])
+    else:
+        K.run_batch(P, cpar, gains, TL, ref, out, en, st, cs)
+    return out, en, st
+
+
+def make_result(P, out, en, st, n_out, single, settings) -> Result:
+    """Package kernel arrays as a :class:`Result`."""
+    dt_out = P[K.P_DTOUT]
+    t = np.arange(n_out) * dt_out
+    series = {name: out[:, :, k] for k, name in enumerate(K.CHANNELS)}
+    energy = {
+        "dc": en[:, K.E_DC],
+        "copper": en[:, K.E_CU],
+        "friction": en[:, K.E_FR],
+        "load": en[:, K.E_LOAD],
+        "kinetic": en[:, K.E_KIN1] - en[:, K.E_KIN0],
+        "magnetic": en[:, K.E_MAG1] - en[:, K.E_MAG0],
+    }
+    energy["residual"] = energy["dc"] - sum(
+        energy[k] for k in ("copper", "friction", "load", "kinetic", "magnetic")
+    )
+    tw = np.maximum(st[:, K.S_TWIN], 1e-300)
+    tm = st[:, K.S_TEINT] / tw
+    tms = st[:, K.S_TE2INT] / tw
+    var = np.maximum(tms - tm * tm, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ripple = np.where(np.abs(tm) > 0, np.sqrt(var) / np.abs(tm), np.inf)
+    stats = {
+        "speed_mean": st[:, K.S_WINT] / tw,
+        "current_peak": st[:, K.S_IPEAK],
+        "torque_mean": tm,
+        "torque_rms": np.sqrt(tms),
+        "torque_ripple": ripple,
+        "failed": st[:, K.S_FAIL] > 0,
+        "n_intervals": st[:, K.S_NINT],
+    }
+    if single:
+        series = {k: v[0] for k, v in series.items()}
+        energy = {k: v[0] for k, v in energy.items()}
+        stats = {k: v[0] for k, v in stats.items()}
+    return Result(
+        t=t,
+        series=series,
+        energy=energy,
+        stats=stats,
+        window=(P[K.P_TSTAT], t[-1] if n_out else 0.0),
+        settings=settings,
+        single=single,
+    )
+
+
+def run_open_loop(
+    scheme: str = "six-step",
+    *,
+    duty=None,
+    v_dq=None,
+    duration: float = 0.1,
+    motor: MotorPars | None = None,
+    drive: DrivePars | None = None,
+    cfg: SimCfg | None = None,
+    inverter: str | None = None,
+    load_torque=0.0,
+    locked_rotor: bool = False,
+    omega0: float = 0.0,
+    theta0: float = 0.0,
+    dt_out: float | None = None,
+    stats_from: float = 0.5,
+    angle_compensation: bool = True,
+) -> Result:
+    """Drive the motor open loop with a fixed command.
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` (Hall commutation, H-PWM/L-ON) or ``"foc"`` (three-leg SVPWM).
+    duty : float or array_like
+        Six-step: signed duty (-), -1..1; an array simulates one candidate per entry.
+    v_dq : (float, float) or array_like of shape (n, 2)
+        FOC: rotor-frame voltage vector (vd, vq) (V).
+    duration : float
+        Simulated time (s).
+    motor, drive, cfg : MotorPars, DrivePars, SimCfg
+        Defaults: the paper's motor at 12 V, 20 kHz, switching fidelity.
+    inverter : str, optional
+        ``"switching"`` or ``"average"``; overrides ``cfg.fidelity``.
+    load_torque : float or callable
+        Load torque T_L (N m), constant or a function of time (s) evaluated once per
+        control period.
+    locked_rotor : bool
+        Hold the rotor at ``theta0`` (speed 0).
+    omega0, theta0 : float
+        Initial mechanical speed (rad/s) and angle (rad).
+    dt_out : float, optional
+        Output sample interval (s); default one PWM period.  Any value: samples are taken
+        from the closed-form solution and do not change the integration.
+    stats_from : float
+        Start of the statistics window as a fraction of ``duration`` (-), rounded to a
+        PWM period.
+    angle_compensation : bool
+        FOC: advance the Park angle by the 1.5 periods of delay.
+
+    Returns
+    -------
+    Result
+    """
+    motor = motor or MotorPars()
+    drive = drive or DrivePars()
+    cfg = cfg or SimCfg()
+    if inverter is not None:
+        if inverter not in FIDELITIES:
+            raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
+        cfg = cfg.replace(fidelity=inverter)
+    if scheme not in SCHEMES:
+        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    n_per = _check_duration(duration, drive)
+    if scheme == "six-step":
+        if duty is None:
+            raise ParameterError("duty: six-step needs a signed duty, -1 <= duty <= 1")
+        if v_dq is not None:
+            raise ParameterError("v_dq: only for scheme 'foc'; six-step takes duty")
+        g = _finite("duty", duty, -1.0, 1.0)
+        single = g.ndim == 0
+        gains = g.reshape(-1, 1)
+    else:
+        if v_dq is None:
+            raise ParameterError("v_dq: FOC open loop needs a voltage vector (vd, vq) in V")
+        if duty is not None:
+            raise ParameterError("duty: only for scheme 'six-step'; FOC takes v_dq")
+        g = _finite("v_dq", v_dq)
+        if g.shape[-1:] != (2,) or g.ndim > 2:
+            raise ParameterError(f"v_dq = {v_dq!r}: must be (vd, vq) or an (n, 2) array")
+        single = g.ndim == 1
+        gains = g.reshape(-1, 2)
+    for name, val in (("omega0", omega0), ("theta0", theta0)):
+        _finite(name, val)
+    if not (0.0 <= stats_from < 1.0):
+        raise ParameterError(f"stats_from = {stats_from!r}: allowed is 0 <= stats_from < 1")
+    if dt_out is not None:
+        _finite("dt_out", dt_out)
+        if dt_out <= 0:
+            raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+    dur = n_per * drive.T_pwm
+    t_stat = round(stats_from * n_per) * drive.T_pwm
+    P = build_P(
+        motor, drive, cfg, scheme, locked_rotor=locked_rotor, omega0=0.0 if locked_rotor else
+        omega0, theta0=theta0, t_stat=t_stat, dt_out=dt_out,
+    )  # fmt: skip
+    n_out = int(math.floor(dur / P[K.P_DTOUT] + 1e-9)) + 1
+    TL = _load_profile(load_torque, n_per, drive.T_pwm)
+    cpar = np.zeros(ctl.N_CPAR)
+    cpar[ctl.C_MODE] = ctl.MODE_OPEN
+    cpar[ctl.C_ANGLE_COMP] = 1.0 if angle_compensation else 0.0
+    ref = np.zeros(n_per)
+    out, en, st = run_kernel(P, cpar, gains, TL, ref, n_out)
+    settings = {
+        "scheme": scheme,
+        "fidelity": cfg.fidelity,
+        "motor": motor.as_dict(),
+        "drive": {"Vdc": drive.Vdc, "f_pwm": drive.f_pwm},
+        "duration": dur,
+        "locked_rotor": locked_rotor,
+    }
+    return make_result(P, out, en, st, n_out, single, settings)

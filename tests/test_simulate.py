@@ -1,0 +1,270 @@
+"""The simulation core against the reference figures of DESIGN.md section 1.
+
+Every test here fails when the physics is wrong: a wrong current law, a missing diode,
+a wrong star point or a leaky energy account moves the figures beyond their tolerance.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bldc_course import DrivePars, MotorPars, ParameterError, SimCfg
+from bldc_course.plant import back_emf_shape, emf_shape, hall_sector
+from bldc_course.simulate import run_open_loop
+
+M = MotorPars()
+D = DrivePars()
+
+
+def no_load_speed(motor=M, drive=D, duty=1.0):
+    """Six-step steady state: duty Vdc = 2 ke w + 2 R i, 2 ke i = B w."""
+    return duty * drive.Vdc / (2 * motor.ke + motor.R * motor.B / motor.ke)
+
+
+# --- shapes and sectors ------------------------------------------------------------------
+def test_kernel_shape_equals_vectorised_shape():
+    th = np.linspace(-20, 20, 4001)
+    for name, code in (("trapezoidal", 0), ("sinusoidal", 1)):
+        vec = back_emf_shape(th, name)
+        ker = np.array([emf_shape(x, code) for x in th])
+        np.testing.assert_allclose(ker, vec, atol=1e-12)
+
+
+def test_hall_sector_picks_flat_tops():
+    """In every sector the high phase has f = +1 and the low phase f = -1."""
+    from bldc_course.inverter import HIGH, LOW
+
+    for th in np.linspace(0.01, 4 * math.pi, 997):
+        s = hall_sector(th, 0.0)
+        f = back_emf_shape(th)
+        assert f[HIGH[s]] == pytest.approx(1.0)
+        assert f[LOW[s]] == pytest.approx(-1.0)
+
+
+# --- reference figures -------------------------------------------------------------------
+def test_locked_rotor_current_and_torque():
+    r = run_open_loop("six-step", duty=1.0, duration=0.01, locked_rotor=True, theta0=0.3)
+    assert r.stats["current_peak"] == pytest.approx(D.Vdc / (2 * M.R), rel=1e-9)  # 1.071 A
+    assert r.stats["torque_mean"] == pytest.approx(2 * M.ke * D.Vdc / (2 * M.R), rel=1e-9)
+    # the current rises with the electrical time constant Ls/R = 164 us
+    i_end = D.Vdc / (2 * M.R)
+    k = np.searchsorted(r.t, M.tau_e)
+    i_hi = max(abs(r.ia[k]), abs(r.ib[k]), abs(r.ic[k]))
+    assert i_hi == pytest.approx(i_end * (1 - math.exp(-r.t[k] / M.tau_e)), rel=1e-6)
+
+
+@pytest.mark.parametrize("inverter", ["switching", "average"])
+def test_no_load_speed_full_duty(inverter):
+    r = run_open_loop("six-step", duty=1.0, duration=0.2, inverter=inverter)
+    assert r.stats["speed_mean"] == pytest.approx(no_load_speed(), rel=2e-4)  # 127.6 rad/s
+
+
+def test_no_load_speed_reverse():
+    r = run_open_loop("six-step", duty=-1.0, duration=0.2)
+    assert r.stats["speed_mean"] == pytest.approx(-no_load_speed(), rel=2e-4)
+
+
+def test_no_load_speed_18V_and_line_to_line_ke():
+    r = run_open_loop("six-step", duty=1.0, duration=0.2, drive=DrivePars(Vdc=18.0))
+    assert r.stats["speed_mean"] == pytest.approx(no_load_speed(drive=DrivePars(Vdc=18)), 2e-4)
+    m2 = MotorPars(ke=0.0235)
+    r = run_open_loop("six-step", duty=1.0, duration=0.4, motor=m2)
+    assert r.stats["speed_mean"] == pytest.approx(no_load_speed(motor=m2), rel=5e-4)
+
+
+def test_electromechanical_time_constant():
+    """The start-up at full duty follows the 0.61 ms time constant J 2R/(2ke)^2."""
+    r = run_open_loop("six-step", duty=1.0, duration=0.01, dt_out=1e-5, inverter="average")
+    w_end = no_load_speed()
+    k = np.searchsorted(r.t, 5e-3)
+    assert r.omega[k] == pytest.approx(w_end, rel=1e-3)
+    # 63 % of the final speed is reached near tau_em + tau_e (second-order, small tau_e)
+    t63 = r.t[np.argmax(r.omega > (1 - math.exp(-1)) * w_end)]
+    assert 0.9 * M.tau_em() < t63 < M.tau_em() + 2 * M.tau_e
+
+
+@pytest.mark.parametrize(
+    "duty, TL",
+    [(0.6, 0.02), (0.15, 0.0), (1.0, 0.05), (-0.7, -0.03)],
+    ids=["loaded", "light-load-DCM", "full-duty-loaded", "reverse"],
+)
+def test_energy_balance_closes(duty, TL):
+    r = run_open_loop("six-step", duty=duty, duration=0.3, load_torque=TL)
+    e = r.energy
+    assert e["dc"] > 0
+    assert abs(e["residual"]) < 1e-3 * e["dc"]
+    assert min(e["copper"], e["friction"], e["kinetic"]) > 0
+    if TL:
+        assert e["load"] * np.sign(TL) * np.sign(duty) > 0
+
+
+def test_energy_balance_foc_and_sinusoidal():
+    m = MotorPars(emf_shape="sinusoidal")
+    r = run_open_loop("foc", v_dq=(0.0, 4.0), duration=0.2, motor=m, load_torque=0.01)
+    e = r.energy
+    assert abs(e["residual"]) < 1e-3 * e["dc"]
+
+
+def test_floating_phase_diode_conducts_at_commutation():
+    """After each commutation the outgoing phase freewheels through a diode: its terminal
+    is clamped at a rail while its current decays to zero, then it floats."""
+    r = run_open_loop("six-step", duty=0.6, duration=0.05, load_torque=0.02, dt_out=2e-6)
+    k = r.t > 0.02
+    ia, va = r.ia[k], r.va[k]
+    sec = r.sector[k]
+    # phase a floats in sectors 2 and 5 (HIGH/LOW tables): there, after the commutation,
+    # either a clamped terminal (0 or Vdc) with current, or no current and a floating
+    # terminal strictly inside the rails
+    floating = np.isin(sec, (2, 5))
+    with_current = floating & (np.abs(ia) > 1e-9)
+    assert with_current.any() and (floating & (ia == 0)).any()
+    clamped = np.isclose(va[with_current], 0) | np.isclose(va[with_current], D.Vdc)
+    assert clamped.all()
+    free = floating & (ia == 0)
+    assert ((va[free] > -1e-9) & (va[free] < D.Vdc + 1e-9)).all()
+
+
+def test_sum_of_currents_is_zero():
+    r = run_open_loop("six-step", duty=0.4, duration=0.05, load_torque=0.01, dt_out=3e-6)
+    assert np.abs(r.ia + r.ib + r.ic).max() < 1e-12
+
+
+# --- fidelity, refinement, sampling ------------------------------------------------------
+def test_average_and_switching_agree_in_continuous_conduction():
+    kw = dict(duty=0.6, duration=0.3, load_torque=0.02)
+    sw = run_open_loop("six-step", inverter="switching", **kw)
+    av = run_open_loop("six-step", inverter="average", **kw)
+    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.02)
+    kw = dict(v_dq=(0.0, 5.0), duration=0.2, load_torque=0.02)
+    sw = run_open_loop("foc", inverter="switching", **kw)
+    av = run_open_loop("foc", inverter="average", **kw)
+    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.02)
+
+
+def test_average_disagrees_at_light_load():
+    """A finding, kept: at light load H-PWM/L-ON conducts discontinuously, the off-time
+    terminal floats at the back-EMF, and the speed rises far above duty * no-load speed;
+    the duty-averaged model cannot show it."""
+    sw = run_open_loop("six-step", duty=0.15, duration=0.3)
+    av = run_open_loop("six-step", duty=0.15, duration=0.3, inverter="average")
+    assert av.stats["speed_mean"] == pytest.approx(0.15 * no_load_speed(), rel=0.01)
+    assert sw.stats["speed_mean"] > 3 * av.stats["speed_mean"]
+
+
+@pytest.mark.parametrize("duty, TL", [(0.6, 0.02), (0.15, 0.0)])
+def test_refining_the_integration_changes_little(duty, TL):
+    kw = dict(duty=duty, duration=0.3, load_torque=TL)
+    a = run_open_loop("six-step", cfg=SimCfg(dt_max=25e-6), **kw).stats
+    b = run_open_loop("six-step", cfg=SimCfg(dt_max=25e-6 / 4), **kw).stats
+    for key in ("speed_mean", "current_peak", "torque_ripple"):
+        assert a[key] == pytest.approx(b[key], rel=5e-3), key
+
+
+def test_torque_ripple_independent_of_output_rate():
+    kw = dict(duty=0.6, duration=0.2, load_torque=0.02)
+    ripples = [
+        run_open_loop("six-step", dt_out=dt, **kw).stats["torque_ripple"]
+        for dt in (None, 1e-5, 3.3e-4, 7e-3)
+    ]
+    assert np.ptp(ripples) == 0.0
+    r = run_open_loop("six-step", dt_out=1e-5, **kw)
+    # the bin means integrate to the same mean as the kernel's own statistics
+    k = r.t > r.window[0] + 1e-12
+    assert r.torque_mean[k].mean() == pytest.approx(r.stats["torque_mean"], rel=1e-9)
+
+
+def test_foc_open_loop_constant_torque_sinusoidal_motor():
+    """A sinusoidal motor under FOC-style voltage vectors runs with small torque ripple,
+    the trapezoidal one with more (the shape harmonics)."""
+    kw = dict(v_dq=(0.0, 5.0), duration=0.2, load_torque=0.02)
+    sin_ = run_open_loop("foc", motor=MotorPars(emf_shape="sinusoidal"), **kw).stats
+    trap = run_open_loop("foc", **kw).stats
+    assert sin_["torque_ripple"] < 0.5 * trap["torque_ripple"]
+    assert sin_["torque_ripple"] < 0.1
+
+
+# --- batch, JIT ----------------------------------------------------------------------------
+def test_batch_equals_one_at_a_time():
+    duties = [0.3, -0.5, 0.8, 1.0]
+    batch = run_open_loop("six-step", duty=duties, duration=0.05, load_torque=0.01)
+    for k, d in enumerate(duties):
+        one = run_open_loop("six-step", duty=d, duration=0.05, load_torque=0.01)
+        np.testing.assert_array_equal(batch.omega[k], one.omega)
+        np.testing.assert_array_equal(batch.ia[k], one.ia)
+        assert batch.energy["dc"][k] == one.energy["dc"]
+
+
+def test_disable_jit_runs_the_same_code():
+    code = (
+        "import json; from bldc_course.simulate import run_open_loop as r;"
+        "x = r('six-step', duty=0.7, duration=0.002, load_torque=0.01);"
+        "y = r('foc', v_dq=(0.5, 4.0), duration=0.001);"
+        "print(json.dumps([x.omega.tolist(), x.ia.tolist(), y.ib.tolist()]))"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    w, ia, ib = json.loads(out.stdout)
+    x = run_open_loop("six-step", duty=0.7, duration=0.002, load_torque=0.01)
+    y = run_open_loop("foc", v_dq=(0.5, 4.0), duration=0.001)
+    np.testing.assert_allclose(w, x.omega, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ia, x.ia, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ib, y.ib, rtol=1e-12, atol=1e-12)
+
+
+# --- refusals --------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: MotorPars(R=0.0), "R"),
+        (lambda: MotorPars(R=-1.0), "R"),
+        (lambda: MotorPars(Ls=float("nan")), "Ls"),
+        (lambda: MotorPars(p=3.5), "p"),
+        (lambda: MotorPars(ke=float("inf")), "ke"),
+        (lambda: MotorPars(J=0), "J"),
+        (lambda: MotorPars(B=-1e-9), "B"),
+        (lambda: MotorPars(emf_shape="square"), "emf_shape"),
+        (lambda: DrivePars(Vdc=0), "Vdc"),
+        (lambda: DrivePars(f_pwm=2e6), "f_pwm"),
+        (lambda: DrivePars(f_pwm=float("nan")), "f_pwm"),
+        (lambda: SimCfg(dt_max=0), "dt_max"),
+        (lambda: SimCfg(fidelity="exact"), "fidelity"),
+    ],
+)
+def test_non_physical_parameters_are_refused(make, field):
+    with pytest.raises(ParameterError, match=field):
+        make()
+
+
+def test_pwm_frequency_the_step_cannot_resolve():
+    with pytest.raises(ParameterError, match="f_pwm"):
+        run_open_loop(
+            "six-step", duty=0.5, duration=0.01, drive=DrivePars(f_pwm=1e6),
+            cfg=SimCfg(t_res=1e-8),
+        )  # fmt: skip
+    with pytest.raises(ParameterError, match="dt_max"):
+        run_open_loop("six-step", duty=0.5, duration=0.01, cfg=SimCfg(dt_max=1e-3))
+
+
+@pytest.mark.parametrize(
+    "kw, word",
+    [
+        (dict(duty=1.5), "duty"),
+        (dict(duty=float("nan")), "duty"),
+        (dict(duty=0.5, duration=-1), "duration"),
+        (dict(duty=0.5, duration=1e-5), "duration"),
+        (dict(duty=0.5, load_torque=float("nan")), "load_torque"),
+        (dict(duty=0.5, inverter="exact"), "inverter"),
+        (dict(), "duty"),
+        (dict(duty=0.5, dt_out=0.0), "dt_out"),
+    ],
+)
+def test_bad_simulation_input_is_refused(kw, word):
+    with pytest.raises(ParameterError, match=word):
+        run_open_loop("six-step", **{"duration": 0.01, **kw})

@@ -1,0 +1,167 @@
+"""Tests of bldc_course.trajectory: determinism, bounds, holds, ramps, load steps."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from bldc_course.trajectory import Trajectory, random_trajectory
+
+T_GRID = np.linspace(0.0, 0.6, 12_001)
+
+
+def test_defaults_are_the_documented_tuning_reference():
+    tr = random_trajectory()
+    assert tr.duration == 0.6 and tr.seed == 0 and tr.ramp == 0.0
+    np.testing.assert_allclose(tr.times, [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-15)
+    assert tr.final_hold == pytest.approx(0.2, abs=1e-12)
+    assert all(abs(x) <= math.pi for x in tr.targets)
+
+
+def test_same_seed_same_reference_to_the_bit_and_other_seed_differs():
+    a = random_trajectory(seed=7).reference(T_GRID)
+    b = random_trajectory(seed=7).reference(T_GRID)
+    assert a.tobytes() == b.tobytes()
+    c = random_trajectory(seed=8).reference(T_GRID)
+    assert not np.array_equal(a, c)
+    # the targets are the documented draw of numpy's default_rng(seed)
+    expected = np.random.default_rng(7).uniform(-math.pi, math.pi, 5)
+    assert random_trajectory(seed=7).targets == tuple(expected.tolist())
+
+
+def test_targets_uniform_within_bounds():
+    amp = 2.0
+    tr = random_trajectory(duration=5.0, interval=0.001, hold_final=0.0, amplitude=amp, seed=3)
+    x = np.asarray(tr.targets)
+    assert x.size == 5001
+    assert np.all(np.abs(x) <= amp)
+    # fixed seed: deterministic; a wrong range or distribution gives p ~ 0
+    assert stats.kstest(x, stats.uniform(loc=-amp, scale=2 * amp).cdf).pvalue > 1e-3
+    assert x.min() < -0.99 * amp and x.max() > 0.99 * amp
+
+
+@pytest.mark.parametrize("ramp", [0.0, 0.03, 0.1])
+def test_reference_stays_within_bounds_of_each_move(ramp):
+    for seed in range(20):
+        tr = random_trajectory(seed=seed, ramp=ramp, hold_final=0.2 - ramp)
+        r = tr.reference(T_GRID)
+        lo = min(min(tr.targets), tr.theta0)
+        hi = max(max(tr.targets), tr.theta0)
+        assert np.all((r >= lo) & (r <= hi))
+        assert np.all(np.abs(r) <= math.pi)
+
+
+def test_steps_take_the_new_target_at_the_move_time():
+    tr = random_trajectory(seed=1)
+    for i, (ti, xi) in enumerate(zip(tr.times, tr.targets, strict=True)):
+        assert tr.reference(ti) == xi
+        before = tr.theta0 if i == 0 else tr.targets[i - 1]
+        if ti > 0:
+            assert tr.reference(ti - 1e-9) == before
+    assert tr.reference(-1.0) == tr.theta0
+    assert tr.reference(5.0) == tr.targets[-1]
+
+
+def test_final_hold_is_constant_at_the_last_target():
+    for ramp in (0.0, 0.05):
+        tr = random_trajectory(seed=4, ramp=ramp, hold_final=0.15)
+        assert tr.final_hold >= 0.15 - 1e-12
+        t = np.linspace(tr.duration - tr.final_hold, tr.duration, 1001)
+        np.testing.assert_array_equal(tr.reference(t), tr.targets[-1])
+
+
+def test_raised_cosine_ramp_is_c1():
+    ramp = 0.02
+    tr = random_trajectory(seed=2, ramp=ramp)
+    a, b, t0 = tr.theta0, tr.targets[0], tr.times[0]
+    assert tr.reference(t0 + ramp / 2) == pytest.approx((a + b) / 2, abs=1e-14)
+    h = 1e-7
+    for i, ti in enumerate(tr.times):
+        start = tr.theta0 if i == 0 else tr.targets[i - 1]
+        dx = tr.targets[i] - start
+        # slope at each end of the ramp is 0 (C1); its peak is pi dx / (2 ramp) at mid-ramp
+        for te in (ti, ti + ramp):
+            slope = (tr.reference(te + h) - tr.reference(te - h)) / (2 * h) if te > h else 0.0
+            assert abs(slope) < 1e-3 * abs(math.pi * dx / (2 * ramp)) + 1e-9
+        mid = ti + ramp / 2
+        slope = (tr.reference(mid + h) - tr.reference(mid - h)) / (2 * h)
+        assert slope == pytest.approx(math.pi * dx / (2 * ramp), rel=1e-6)
+
+
+def test_vectorised_equals_pointwise():
+    tr = random_trajectory(seed=5, ramp=0.04, load_steps=[(0.2, 0.01), (0.45, -0.005)])
+    t = np.random.default_rng(0).uniform(-0.1, 0.7, 300)
+    r, tl = tr.sample(t)
+    assert r.shape == t.shape and tl.shape == t.shape
+    np.testing.assert_array_equal(r, [tr.reference(float(x)) for x in t])
+    np.testing.assert_array_equal(tl, [tr.load_torque(float(x)) for x in t])
+    assert tr.reference(t.reshape(20, 15)).shape == (20, 15)
+
+
+def test_load_steps_are_levels():
+    tr = random_trajectory(load_steps=[(0.25, 0.01), (0.5, 0.0)])
+    np.testing.assert_array_equal(
+        tr.load_torque([0.0, 0.2499, 0.25, 0.4, 0.5, 0.6]), [0, 0, 0.01, 0.01, 0.0, 0.0]
+    )
+    tr2 = random_trajectory().with_load_step(0.45, 0.02)
+    assert tr2.load_torque(0.44) == 0.0 and tr2.load_torque(0.45) == 0.02
+    assert tr2.reference(0.3) == random_trajectory().reference(0.3)
+    assert np.all(random_trajectory().load_torque(T_GRID) == 0.0)
+
+
+def test_n_moves_and_interval():
+    tr = random_trajectory(duration=1.0, n_moves=3, interval=0.2, hold_final=0.3)
+    np.testing.assert_allclose(tr.times, [0.0, 0.2, 0.4])
+    assert tr.final_hold == pytest.approx(0.6)
+    # as many as fit: (1.0 - 0.3 - 0.05) / 0.1 -> 7 gaps, 8 moves
+    assert random_trajectory(duration=1.0, hold_final=0.3, ramp=0.05).n_moves == 7
+    assert random_trajectory(duration=1.0, hold_final=0.3).n_moves == 8
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(duration=0.0), "duration"),
+        (dict(duration=-1.0), "duration"),
+        (dict(duration=float("nan")), "duration"),
+        (dict(hold_final=0.6), "hold_final"),
+        (dict(hold_final=-0.1), "hold_final"),
+        (dict(amplitude=float("inf")), "amplitude"),
+        (dict(amplitude=-1.0), "amplitude"),
+        (dict(interval=0.0), "interval"),
+        (dict(ramp=0.2), "ramp"),
+        (dict(ramp=-0.01), "ramp"),
+        (dict(n_moves=6), "n_moves"),
+        (dict(n_moves=0), "n_moves"),
+        (dict(seed=-1), "seed"),
+        (dict(seed=1.5), "seed"),
+        (dict(load_steps=[(0.3, 0.01), (0.2, 0.0)]), "load_steps"),
+        (dict(load_steps=[(0.3, float("nan"))]), "load_steps"),
+        (dict(load_steps=[0.3]), "load_steps"),
+    ],
+)
+def test_random_trajectory_refuses_bad_arguments(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        random_trajectory(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(times=(0.0, 0.1), targets=(1.0,)), "targets"),
+        (dict(times=(0.2, 0.1), targets=(1.0, 2.0)), "times"),
+        (dict(times=(), targets=()), "times"),
+        (dict(times=(0.0, 0.1), targets=(1.0, 2.0), ramp=0.2), "ramp"),
+        (dict(times=(0.0, 0.9), targets=(1.0, 2.0), ramp=0.2), "duration"),
+        (dict(times=(0.0,), targets=(np.nan,)), "targets"),
+    ],
+)
+def test_trajectory_refuses_inconsistent_fields(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        Trajectory(duration=1.0, **kwargs)
+
+
+def test_reference_refuses_non_finite_times():
+    with pytest.raises(ValueError, match="t contains NaN"):
+        random_trajectory().reference([0.1, np.nan])
