@@ -1,8 +1,12 @@
 """bldc_course: cascaded position control of a BLDC gimbal motor, six-step and FOC.
 
 A thin helper package for the course notebooks: parameters, plant, inverter, controllers,
-objectives, python-control models, NSGA-II tuning, plots and widgets.
+objectives, python-control models, NSGA-II tuning, plots and widgets.  Physics modules
+(params, plant, inverter, control, kernel, simulate, objectives, trajectory, linear,
+statespace, tuning) never import matplotlib or ipywidgets; ``plots`` and ``widgets`` do.
 """
+
+import os
 
 from .params import (
     TABLE_I,
@@ -14,14 +18,34 @@ from .params import (
     paper_motor,
     paper_text_drive,
 )
+from .simulate import (
+    LoopCfg,
+    Result,
+    default_gains,
+    default_position_bounds,
+    default_trajectory,
+    run_open_loop,
+    simulate,
+)
+
+#: True under the notebook tests (``BLDC_COURSE_TEST=1``): heavy cells shrink.
+QUICK = os.environ.get("BLDC_COURSE_TEST") == "1"
 
 __all__ = [
+    "QUICK",
     "TABLE_I",
     "DrivePars",
+    "LoopCfg",
     "MotorPars",
     "ParameterError",
+    "Result",
     "SimCfg",
+    "default_gains",
+    "default_position_bounds",
+    "default_trajectory",
     "line_to_line_ke_motor",
     "paper_motor",
     "paper_text_drive",
+    "run_open_loop",
+    "simulate",
 ]

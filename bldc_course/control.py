@@ -1,47 +1,154 @@
-"""Controllers, called from the compiled kernel once per control period.
+"""Discrete controllers of the cascade, called from the compiled kernel every control period.
 
-This module holds the discrete control laws (numba functions) and their settings.  The
-kernel calls :func:`command` at the start of every control period with the sampled plant
-state; the command it returns is applied by the PWM in the *next* period (one-sample
-computation delay).
+The laws are written once, here, as pure functions of (state, settings, measurement) that
+return the new state: the kernel keeps the state in a tuple, so a control step costs no
+array traffic.  Sampling is at the PWM rate by default; the kernel applies the command
+computed at sample k during period k + 1 (one-sample computation delay, as on a
+microcontroller).  Outer loops may run every ``n`` periods.
 
-Open loop (this issue's modes):
+**PID (position), derivative on the measurement with a first-order filter**, backward
+Euler (Astrom & Hagglund, *Advanced PID Control*, 2006, sec. 3.3 and 13.3)::
 
-* six-step: ``gains = [d]``, a fixed signed duty (-).
-* FOC / three-leg: ``gains = [vd, vq]``, a fixed voltage vector (V) in the rotor frame,
-  turned into phase voltages with the sampled electrical angle advanced by the delay
-  (``1.5 T`` of rotation: one period of computation delay plus half a period of PWM).
+    e[k]  = r[k] - y[k]
+    D[k]  = Tf/(Tf + Ts) D[k-1] - kd/(Tf + Ts) (y[k] - y[k-1])      (no derivative kick)
+    I[k]  = I[k-1] + ki Ts e[k]        (only while not saturated in the direction of e)
+    u[k]  = sat(kp e[k] + I[k] + D[k], -u_max, u_max)
 
-Angles: with ``f_a`` in phase with ``sin(theta_e)``, the magnet's d axis lies at
+**PI (speed, currents)**, the backward form the linear design of :mod:`bldc_course.linear`
+assumes (its margins hold for exactly this law)::
+
+    I[k] = I[k-1] + ki Ts e[k];   u[k] = sat(kp e[k] + I[k])
+
+Anti-windup is *clamping* (conditional integration): the integrator is frozen while the
+output is saturated and the error would drive it further.  Chosen over back-calculation
+because it has no extra time constant to tune, and the saturations here (speed limit,
+duty limit 1, current limit, voltage limit) are hard limits that every loop meets during
+a large position step.
+
+Schemes:
+
+* six-step: position PID -> speed reference (rad/s, +-w_max) -> speed PI -> signed duty
+  (-1..1) -> Hall commutation in the inverter.
+* FOC: position PID -> speed PI -> q-current reference (+-i_max, i_d ref = 0) -> d and q
+  current PIs -> (vd, vq), limited to the SVPWM linear range |v| <= Vdc/sqrt(3) ->
+  inverse Park with the angle advanced by the 1.5 periods of delay -> modulator.
+
+Angles: with ``f_a`` in phase with ``sin(theta_e)`` the magnet's d axis lies at
 ``theta_e + pi`` (the flux linkage of phase a is ``-(ke/p) cos(theta_e)``), so Park uses
 ``theta_d = theta_e + pi`` and the back-EMF lies on +q.  Clarke is amplitude-invariant.
+
+Open loop: six-step ``gains = [d]``, FOC ``gains = [vd, vq]`` (V).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ._jit import jit
 
-__all__ = ["C_MODE", "C_ANGLE_COMP", "N_CPAR", "N_STATE", "park", "inv_park_abc"]
+__all__ = [
+    "pid_step",
+    "pi_step",
+    "park",
+    "inv_park_abc",
+    "clarke",
+    "CPAR_NAMES",
+    "N_CPAR",
+    "N_STATE",
+    "STATE_NAMES",
+    "pid_reference",
+    "pi_reference",
+]
 
-# ---- shared controller settings cpar ---------------------------------------------------
+# ---- shared controller settings cpar (names and units: CPAR_NAMES) ---------------------
 C_MODE, C_ANGLE_COMP = 0, 1
-N_CPAR = 32
+C_W_KP, C_W_KI, C_W_MAX, C_U_MAX = 2, 3, 4, 5
+C_I_KP, C_I_KI, C_V_MAX = 6, 7, 8
+C_TF, C_N_POS, C_N_SPD = 9, 10, 11
+C_ENC_BITS, C_SPEED_SENSOR, C_TF_SPEED = 12, 13, 14
+N_CPAR = 16
+CPAR_NAMES = (
+    "mode (0 open, 1 closed)",
+    "angle compensation (0/1)",
+    "speed PI kp (duty s/rad or A s/rad)",
+    "speed PI ki (duty/rad or A/rad)",
+    "speed reference limit w_max (rad/s)",
+    "speed PI output limit (duty or A)",
+    "current PI kp (V/A)",
+    "current PI ki (V/(A s))",
+    "voltage limit (V)",
+    "position PID derivative filter Tf (s)",
+    "position loop every n periods (-)",
+    "speed loop every n periods (-)",
+    "encoder bits (0 ideal)",
+    "speed sensor (0 ideal, 1 encoder difference, 2 Hall edges)",
+    "speed measurement filter time constant (s)",
+    "reserved",
+)
 MODE_OPEN, MODE_CLOSED = 0, 1
 
-# ---- controller state ------------------------------------------------------------------
-CS_REF, CS_WREF, CS_CMD, CS_IQREF = 0, 1, 2, 3
-N_STATE = 24
+# ---- controller state (a tuple in the kernel) ---------------------------------------------
+STATE_NAMES = (
+    "pid_I",
+    "pid_D",
+    "y_prev",
+    "spd_I",
+    "id_I",
+    "iq_I",
+    "w_ref",
+    "u_spd",
+    "theta_ref",
+    "command",
+)
+N_STATE = len(STATE_NAMES)
 
 _SQ3_2 = 0.5 * math.sqrt(3.0)
 
 
 @jit
+def pid_step(I, D, y_prev, r, y, kp, ki, kd, Tf, Ts, umax):
+    """One step of the position PID (law in the module docstring).
+
+    Returns ``(u, I, D)``: output (rad/s for the position loop), new integrator and new
+    filtered derivative.  ``Tf`` (s) may be 0 (unfiltered derivative).
+    """
+    e = r - y
+    D = (Tf * D - kd * (y - y_prev)) / (Tf + Ts)
+    In = I + ki * Ts * e
+    v = kp * e + In + D
+    if (v > umax and e > 0.0) or (v < -umax and e < 0.0):
+        In = I
+    u = min(max(kp * e + In + D, -umax), umax)
+    return u, In, D
+
+
+@jit
+def pi_step(I, r, y, kp, ki, Ts, umax):
+    """One step of a PI with clamping anti-windup (law in the module docstring).
+
+    Returns ``(u, I)``.
+    """
+    e = r - y
+    In = I + ki * Ts * e
+    v = kp * e + In
+    if (v > umax and e > 0.0) or (v < -umax and e < 0.0):
+        In = I
+    u = min(max(kp * e + In, -umax), umax)
+    return u, In
+
+
+@jit
+def clarke(ia, ib, ic):
+    """Amplitude-invariant Clarke transform: (alpha, beta)."""
+    return (2.0 * ia - ib - ic) / 3.0, (ib - ic) / math.sqrt(3.0)
+
+
+@jit
 def park(ia, ib, ic, theta_e):
-    """Amplitude-invariant Clarke then Park on the d-axis angle theta_e + pi: (id, iq)."""
-    al = (2.0 * ia - ib - ic) / 3.0
-    be = (ib - ic) / math.sqrt(3.0)
+    """Amplitude-invariant Clarke then Park on the d-axis angle theta_e + pi: (d, q)."""
+    al, be = clarke(ia, ib, ic)
     c = math.cos(theta_e + math.pi)
     s = math.sin(theta_e + math.pi)
     return c * al + s * be, -s * al + c * be
@@ -49,7 +156,7 @@ def park(ia, ib, ic, theta_e):
 
 @jit
 def inv_park_abc(vd, vq, theta_e):
-    """Inverse Park (d axis at theta_e + pi) and inverse Clarke: phase voltages (va, vb, vc)."""
+    """Inverse Park (d axis at theta_e + pi) and inverse Clarke: (va, vb, vc)."""
     c = math.cos(theta_e + math.pi)
     s = math.sin(theta_e + math.pi)
     al = c * vd - s * vq
@@ -58,38 +165,78 @@ def inv_park_abc(vd, vq, theta_e):
 
 
 @jit
-def reset(cs, cpar, gains, P):
-    """Clear the controller state."""
-    for k in range(cs.shape[0]):
-        cs[k] = 0.0
+def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, ref, k):
+    """The whole controller for one sample.
 
+    Parameters: ``cs`` the state tuple (``STATE_NAMES``), ``c`` the settings tuple
+    (``CPAR_NAMES``), ``scheme`` 0 six-step / 1 FOC, ``T`` the control period (s), ``p``
+    pole pairs, ``g0..g2`` the candidate's gains (position PID kp (1/s), ki (1/s^2),
+    kd (-)) or open-loop command, the sampled currents (A), speed (rad/s, as measured),
+    electrical angle (rad), measured mechanical angle (rad), reference (rad), sample k.
 
-@jit
-def command(cs, cpar, gains, P, ia, ib, ic, w, theta_e, ref, k, cmd):
-    """Sample the plant at period k and write the command for period k + 1 into ``cmd``.
-
-    six-step: ``cmd[0]`` is the signed duty (-); FOC: ``cmd[0:3]`` the phase-voltage
-    references (V) for the modulator.
+    Returns ``(state, cmd0, cmd1, cmd2)``: six-step ``cmd0`` is the signed duty (-); FOC
+    ``cmd0..2`` the phase-voltage references (V) for the modulator.
     """
-    scheme = int(P[13])
-    T = P[7]
-    p = P[5]
-    cs[CS_REF] = ref
+    pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, _r, _cmd = cs
+    if k == 0:
+        y_prev = theta_m_meas
+    if c[C_MODE] < 0.5:
+        if scheme == 0:
+            return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g0), (g0), 0.0, 0.0
+        th = theta_e
+        if c[C_ANGLE_COMP] > 0.5:
+            th = theta_e + 1.5 * T * p * w
+        va, vb, vc = inv_park_abc(g0, g1, th)
+        return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g1), (va), vb, vc
+    npos = int(c[C_N_POS])
+    nspd = int(c[C_N_SPD])
+    if k % npos == 0:
+        w_ref, pid_I, pid_D = pid_step(
+            pid_I, pid_D, y_prev, ref, theta_m_meas, g0, g1, g2, c[C_TF], npos * T, c[C_W_MAX]
+        )
+        y_prev = theta_m_meas
+    if k % nspd == 0:
+        u_spd, spd_I = pi_step(spd_I, w_ref, w, c[C_W_KP], c[C_W_KI], nspd * T, c[C_U_MAX])
     if scheme == 0:
-        cmd[0] = gains[0]
-        cs[CS_CMD] = gains[0]
-        return
+        return (
+            (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, u_spd),
+            (u_spd),
+            0.0,
+            0.0,
+        )
+    i_d, i_q = park(ia, ib, ic, theta_e)
+    vmax = c[C_V_MAX]
+    vd, id_In = pi_step(id_I, 0.0, i_d, c[C_I_KP], c[C_I_KI], T, vmax)
+    # q gets what the d axis leaves of the voltage circle
+    vq_max = math.sqrt(max(vmax * vmax - vd * vd, 0.0))
+    vq, iq_In = pi_step(iq_I, u_spd, i_q, c[C_I_KP], c[C_I_KI], T, vq_max)
     th = theta_e
-    if cpar[C_ANGLE_COMP] > 0.5:
+    if c[C_ANGLE_COMP] > 0.5:
         th = theta_e + 1.5 * T * p * w
-    va, vb, vc = inv_park_abc(gains[0], gains[1], th)
-    cmd[0] = va
-    cmd[1] = vb
-    cmd[2] = vc
-    cs[CS_CMD] = gains[1]
+    va, vb, vc = inv_park_abc(vd, vq, th)
+    return (pid_I, pid_D, y_prev, spd_I, id_In, iq_In, w_ref, u_spd, ref, vq), (va), vb, vc
 
 
-@jit
-def record_values(cs):
-    """(theta_ref, omega_ref, command, iq_ref) for the output channels."""
-    return cs[CS_REF], cs[CS_WREF], cs[CS_CMD], cs[CS_IQREF]
+# ---- plain-Python references of the laws, for tests and the lecture ------------------------
+def pid_reference(r, y, kp, ki, kd, Tf, Ts, umax):
+    """The position PID law run over arrays r, y (rad) in plain numpy; returns u (rad/s)."""
+    r = np.asarray(r, float)
+    y = np.asarray(y, float)
+    u = np.zeros_like(y)
+    I = D = 0.0
+    for k in range(len(y)):
+        e = r[k] - y[k]
+        dy = y[k] - (y[k - 1] if k else y[0])
+        D = Tf / (Tf + Ts) * D - kd / (Tf + Ts) * dy
+        I_try = I + ki * Ts * e
+        v = kp * e + I_try + D
+        if (v > umax and e > 0) or (v < -umax and e < 0):
+            I_try = I
+        I = I_try
+        u[k] = np.clip(kp * e + I + D, -umax, umax)
+    return u
+
+
+def pi_reference(r, y, kp, ki, Ts, umax):
+    """The PI law over arrays in plain numpy; returns u."""
+    return pid_reference(r, y, kp, ki, 0.0, 0.0, Ts, umax)

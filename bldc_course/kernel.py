@@ -83,32 +83,30 @@ def _mech(w0, s, beta, lam, A0, C0, el):
 
 
 @jit
-def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, P, ctrl):
-    """Write output sample n (instantaneous values, bin means over the last dt_out)."""
+def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, p, cs):
+    """Write output sample n (instantaneous values, bin means over the last dt_out).
+
+    d/q currents and the Hall sector are computed from these after the run.
+    """
     out[n, CH_IA] = i0
     out[n, CH_IB] = i1
     out[n, CH_IC] = i2
     out[n, CH_W] = w
-    out[n, CH_TH] = th / P[P_P]
+    out[n, CH_TH] = th / p
     out[n, CH_TE] = te
     out[n, CH_TEM] = binte / dtout
     out[n, CH_TE2] = binte2 / dtout
     out[n, CH_VA] = va
     out[n, CH_VB] = vb
     out[n, CH_VC] = vc
-    rf, wr, cm, iqr = ctl.record_values(ctrl)
-    out[n, CH_REF] = rf
-    out[n, CH_WREF] = wr
-    out[n, CH_CMD] = cm
-    out[n, CH_IQREF] = iqr
-    idq = ctl.park(i0, i1, i2, th)
-    out[n, CH_ID] = idq[0]
-    out[n, CH_IQ] = idq[1]
-    out[n, CH_SECTOR] = hall_sector(th, 0.0)
+    out[n, CH_REF] = cs[8]
+    out[n, CH_WREF] = cs[6]
+    out[n, CH_CMD] = cs[9]
+    out[n, CH_IQREF] = cs[7]
 
 
 @jit
-def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
+def run_one(P, cpar, gains, TL, ref, out, en, st):
     """Simulate one candidate over ``len(TL)`` control periods.
 
     Parameters
@@ -125,8 +123,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
         Position reference per control period (mechanical rad).
     out : float64[n_out, N_CH]
         Output samples at times ``n * P[P_DTOUT]``, written in place.
-    en : float64[N_E], st : float64[N_S], cstate : float64[ctl.N_STATE]
-        Energies, statistics and controller state, written in place.
+    en : float64[N_E], st : float64[N_S]
+        Energies and statistics, written in place.
 
     Returns
     -------
@@ -183,9 +181,33 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
     for k in range(N_S):
         st[k] = 0.0
     en[E_KIN0] = 0.5 * J * w * w
-    ctl.reset(cstate, cpar, gains, P)
-    ctl.command(cstate, cpar, gains, P, 0.0, 0.0, 0.0, w, th, ref[0], 0, cmd)
-    _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, P, cstate)
+    # controller settings and state as tuples: a control step then moves no arrays
+    c = (
+        cpar[0], cpar[1], cpar[2], cpar[3], cpar[4], cpar[5], cpar[6], cpar[7],
+        cpar[8], cpar[9], cpar[10], cpar[11], cpar[12], cpar[13], cpar[14], cpar[15],
+    )  # fmt: skip
+    g0 = gains[0]
+    g1 = gains[1] if gains.shape[0] > 1 else 0.0
+    g2 = gains[2] if gains.shape[0] > 2 else 0.0
+    cs = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    # sensors: encoder quantum (rad, 0 ideal), speed from encoder differences or Hall edges
+    enc_bits = int(c[ctl.C_ENC_BITS])
+    q_enc = 2.0 * math.pi / 2.0**enc_bits if enc_bits > 0 else 0.0
+    speed_sensor = int(c[ctl.C_SPEED_SENSOR])
+    tf_w = c[ctl.C_TF_SPEED]
+    hall_events = scheme == SCHEME_SIX_STEP or speed_sensor == 2
+    w_meas = w
+    thq_prev = th / p
+    t_edge = -1.0
+    t_edge_prev = -1.0
+    edge_dir = 0.0
+    thm = th / p
+    if q_enc > 0.0:
+        thm = math.floor(thm / q_enc + 0.5) * q_enc
+    cs, cmd[0], cmd[1], cmd[2] = ctl.step(
+        cs, c, scheme, T, p, g0, g1, g2, 0.0, 0.0, 0.0, w, th, thm, ref[0], 0
+    )
+    _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
     nout = 1
     c0 = 1
     c1 = 1
@@ -197,7 +219,24 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
         t = k * T
         # sample at the start of period k, compute the command for period k + 1
         if k + 1 < nper:
-            ctl.command(cstate, cpar, gains, P, i0, i1, i2, w, th, ref[k + 1], k + 1, cmd_next)
+            thm = th / p
+            if q_enc > 0.0:
+                thm = math.floor(thm / q_enc + 0.5) * q_enc
+            if speed_sensor == 0:
+                w_meas = w
+            elif speed_sensor == 1:
+                w_meas += T / (tf_w + T) * ((thm - thq_prev) / T - w_meas)
+            else:
+                # Hall: 60 electrical degrees over the time between the last two edges,
+                # bounded by the time since the last edge (the speed decays at standstill)
+                w_meas = 0.0
+                if t_edge_prev >= 0.0:
+                    dt_e = max(t_edge - t_edge_prev, t - t_edge)
+                    w_meas = edge_dir * (math.pi / 3.0) / p / dt_e
+            thq_prev = thm
+            cs, cmd_next[0], cmd_next[1], cmd_next[2] = ctl.step(
+                cs, c, scheme, T, p, g0, g1, g2, i0, i1, i2, w_meas, th, thm, ref[k + 1], k + 1
+            )
         nsub = 0
         duty = 0.0
         if scheme == SCHEME_SIX_STEP:
@@ -304,7 +343,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
                                     hnew = ts
                                     ev = 1
                                     evx = xx
-                    if scheme == SCHEME_SIX_STEP and direction != 0.0 and not locked:
+                    if hall_events and direction != 0.0 and not locked:
                         m0 = math.floor((th - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction)
                         if direction > 0.0:
                             thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
@@ -384,7 +423,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
                         out, nout, a0 + b0 * Es, a1 + b1 * Es, a2 + b2 * Es, wsmp, th + p * wis,
                         ti + dT * Es, binacc[0], binacc[1], dtout,
                         v0 if n0 == 1 else e0 + vn, v1 if n1 == 1 else e1 + vn,
-                        v2 if n2 == 1 else e2 + vn, P, cstate,
+                        v2 if n2 == 1 else e2 + vn, p, cs,
                     )  # fmt: skip
                     binacc[0] = 0.0
                     binacc[1] = 0.0
@@ -435,9 +474,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
                 th = th + p * wint
                 if not locked:
                     acc = (ti + dT * E - B * w - TLk) / J
-                if ev == 2 and abs(th - thb) < 1e-6:
-                    # the commutation was located by a quadratic predictor: snap onto the boundary
-                    th = thb + 1e-9 * direction
+                if ev == 2:
+                    if abs(th - thb) < 1e-6:
+                        # located by a quadratic predictor: snap onto the sector boundary
+                        th = thb + 1e-9 * direction
+                    t_edge_prev = t_edge
+                    t_edge = t + h
+                    edge_dir = direction
                 if t >= tstat - 0.5 * tres:
                     st[S_WINT] += wint
                     st[S_TEINT] += teint
@@ -459,16 +502,16 @@ def run_one(P, cpar, gains, TL, ref, out, en, st, cstate):
     # a failed run: hold the last sample to the end so every array stays finite
     if nout > 0:
         for n in range(nout, out.shape[0]):
-            for c in range(N_CH):
-                out[n, c] = out[nout - 1, c]
+            for ch in range(N_CH):
+                out[n, ch] = out[nout - 1, ch]
     en[E_KIN1] = 0.5 * J * w * w
     en[E_MAG1] = 0.5 * Ls * (i0 * i0 + i1 * i1 + i2 * i2)
     return nout
 
 
 @jit_parallel
-def run_batch(P, cpar, gains, TL, ref, out, en, st, cstate):
+def run_batch(P, cpar, gains, TL, ref, out, en, st):
     """Simulate every row of ``gains`` (one candidate each) in parallel; see run_one."""
     n = gains.shape[0]
-    for c in numba.prange(n):
-        run_one(P, cpar, gains[c], TL, ref, out[c], en[c], st[c], cstate[c])
+    for j in numba.prange(n):
+        run_one(P, cpar, gains[j], TL, ref, out[j], en[j], st[j])

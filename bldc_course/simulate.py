@@ -8,8 +8,10 @@ reference figures.  Closed-loop simulation (cascaded position control) is
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -18,7 +20,17 @@ from . import kernel as K
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
 from .plant import SHAPE_CODES
 
-__all__ = ["Result", "run_open_loop", "SCHEMES", "FIDELITIES"]
+__all__ = [
+    "Result",
+    "run_open_loop",
+    "simulate",
+    "LoopCfg",
+    "default_gains",
+    "default_trajectory",
+    "default_position_bounds",
+    "SCHEMES",
+    "FIDELITIES",
+]
 
 SCHEMES = {"six-step": K.SCHEME_SIX_STEP, "foc": K.SCHEME_FOC}
 FIDELITIES = {"switching": 0, "average": 1}
@@ -73,6 +85,7 @@ class Result:
     window: tuple
     settings: dict = field(default_factory=dict)
     single: bool = False
+    objectives: dict = field(default_factory=dict)
 
     def __getattr__(self, name):
         series = self.__dict__.get("series", {})
@@ -176,11 +189,10 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     out = np.zeros((nc, n_out, K.N_CH))
     en = np.zeros((nc, K.N_E))
     st = np.zeros((nc, K.N_S))
-    cs = np.zeros((nc, ctl.N_STATE))
     if nc == 1:
-        K.run_one(P, cpar, gains[0], TL, ref, out[0], en[0], st[0], cs[0])
+        K.run_one(P, cpar, gains[0], TL, ref, out[0], en[0], st[0])
     else:
-        K.run_batch(P, cpar, gains, TL, ref, out, en, st, cs)
+        K.run_batch(P, cpar, gains, TL, ref, out, en, st)
     return out, en, st
 
 
@@ -189,6 +201,17 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     dt_out = P[K.P_DTOUT]
     t = np.arange(n_out) * dt_out
     series = {name: out[:, :, k] for k, name in enumerate(K.CHANNELS)}
+    # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque is
+    # ~0 (differences of ~1e-20): no bin has a negative variance
+    series["torque_sq_mean"] = np.maximum(series["torque_sq_mean"], series["torque_mean"] ** 2)
+    # d/q currents and Hall sector from the sampled phase currents and angle
+    th_e = series["theta_m"] * P[K.P_P]
+    alpha = (2 * series["ia"] - series["ib"] - series["ic"]) / 3
+    beta = (series["ib"] - series["ic"]) / np.sqrt(3)
+    c, s_ = np.cos(th_e + np.pi), np.sin(th_e + np.pi)
+    series["id"] = c * alpha + s_ * beta
+    series["iq"] = -s_ * alpha + c * beta
+    series["sector"] = np.floor((th_e - np.pi / 6) / (np.pi / 3)) % 6
     energy = {
         "dc": en[:, K.E_DC],
         "copper": en[:, K.E_CU],
@@ -342,3 +365,305 @@ def run_open_loop(
         "locked_rotor": locked_rotor,
     }
     return make_result(P, out, en, st, n_out, single, settings)
+
+
+# ---------------------------------------------------------------------------------------
+# closed loop: cascaded position control
+# ---------------------------------------------------------------------------------------
+SPEED_SENSORS = {"ideal": 0, "encoder": 1, "hall": 2}
+DEFAULTS_FILE = Path(__file__).with_name("defaults.json")
+
+
+@dataclass(frozen=True)
+class LoopCfg:
+    """Limits, rates and sensors of the cascade (controller settings, not physics).
+
+    Parameters
+    ----------
+    w_max : float
+        Speed-reference limit of the position PID (rad/s).
+    duty_max : float
+        Six-step speed-PI output limit (-), at most 1.
+    i_max : float
+        FOC q-current reference limit (A).
+    v_max : float or None
+        FOC voltage limit (V); default the SVPWM linear range Vdc/sqrt(3).
+    Tf : float or None
+        Position PID derivative filter time constant (s); default 1/(2 pi speed-loop
+        bandwidth) from :func:`bldc_course.linear.default_filter_tc`.
+    n_pos, n_spd : int
+        The position and speed loops run every n control periods (-).
+    encoder_bits : int
+        Position encoder resolution (bits per mechanical turn); 0 is ideal.
+    speed_sensor : str
+        ``"ideal"``, ``"encoder"`` (difference of the encoder angle, first-order filter
+        ``Tf_speed``) or ``"hall"`` (60 electrical degrees over the time between Hall edges).
+    Tf_speed : float
+        Speed-measurement filter time constant (s) for ``"encoder"``.
+    angle_compensation : bool
+        FOC: advance the Park angle by the 1.5 periods of delay.
+    """
+
+    w_max: float = 100.0
+    duty_max: float = 1.0
+    i_max: float = 1.0
+    v_max: float | None = None
+    Tf: float | None = None
+    n_pos: int = 1
+    n_spd: int = 1
+    encoder_bits: int = 0
+    speed_sensor: str = "ideal"
+    Tf_speed: float = 2e-4
+    angle_compensation: bool = True
+
+    def __post_init__(self):
+        from .params import _check_real
+
+        _check_real("LoopCfg", "w_max", self.w_max, lo=0.0, why="rad/s")
+        _check_real("LoopCfg", "duty_max", self.duty_max, lo=0.0, hi=1.0, why="-")
+        _check_real("LoopCfg", "i_max", self.i_max, lo=0.0, why="A")
+        if self.v_max is not None:
+            _check_real("LoopCfg", "v_max", self.v_max, lo=0.0, why="V")
+        if self.Tf is not None:
+            _check_real("LoopCfg", "Tf", self.Tf, lo=0.0, lo_open=False, why="s")
+        _check_real("LoopCfg", "Tf_speed", self.Tf_speed, lo=0.0, lo_open=False, why="s")
+        for name in ("n_pos", "n_spd"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ParameterError(f"LoopCfg.{name} = {v!r}: must be a whole number >= 1")
+        b = self.encoder_bits
+        if isinstance(b, bool) or not isinstance(b, int) or not 0 <= b <= 32:
+            raise ParameterError(f"LoopCfg.encoder_bits = {b!r}: allowed is 0 (ideal) to 32")
+        if self.speed_sensor not in SPEED_SENSORS:
+            raise ParameterError(
+                f"LoopCfg.speed_sensor = {self.speed_sensor!r}: allowed are "
+                + ", ".join(SPEED_SENSORS)
+            )
+        if self.speed_sensor == "encoder" and self.encoder_bits == 0:
+            pass  # differences of the ideal angle: allowed, a filtered ideal speed
+
+
+def _design(scheme, motor, drive):
+    """Speed and current PI from the linear design (python-control), with the filter Tf."""
+    from . import linear
+
+    cur = linear.design_current_pi(motor, drive)
+    spd = linear.design_speed_pi(motor, drive, scheme=scheme, current_pi=cur)
+    return spd, cur, linear.default_filter_tc(spd)
+
+
+_DESIGN_CACHE: dict = {}
+
+
+def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
+    """The package's default gains for a scheme.
+
+    ``speed`` and ``current`` come from ``defaults.json`` (written by lecture 3 after
+    refining the speed PI on the nonlinear simulation) when it holds this scheme for the
+    default motor and drive, else from the linear design of :mod:`bldc_course.linear`.
+    ``position`` is a moderate PID that tracks the default trajectory.
+
+    Returns
+    -------
+    dict
+        ``position`` [kp (1/s), ki (1/s^2), kd (-)], ``speed`` [kp, ki] (six-step:
+        duty s/rad, duty/rad; FOC: A s/rad, A/rad), ``current`` [kp (V/A), ki (V/(A s))],
+        ``Tf`` (s), ``source`` (str).
+    """
+    if scheme not in SCHEMES:
+        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    motor = motor or MotorPars()
+    drive = drive or DrivePars()
+    key = (scheme, motor, drive)
+    if key not in _DESIGN_CACHE:
+        spd, cur, Tf = _design(scheme, motor, drive)
+        out = {
+            "position": [300.0, 1000.0, 0.0],
+            "speed": [spd.kp, spd.ki],
+            "current": [cur.kp, cur.ki],
+            "Tf": Tf,
+            "source": "linear design (bldc_course.linear)",
+        }
+        if motor == MotorPars() and drive == DrivePars() and DEFAULTS_FILE.exists():
+            saved = json.loads(DEFAULTS_FILE.read_text()).get(scheme)
+            if saved:
+                out.update({k: saved[k] for k in ("speed", "position") if k in saved})
+                out["source"] = f"{DEFAULTS_FILE.name} ({saved.get('source', 'saved')})"
+        _DESIGN_CACHE[key] = out
+    d = _DESIGN_CACHE[key]
+    return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
+
+
+def default_trajectory(seed: int = 0, duration: float | None = None):
+    """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults."""
+    from .trajectory import random_trajectory
+
+    if duration is None:
+        return random_trajectory(seed=seed)
+    return random_trajectory(duration=duration, seed=seed)
+
+
+def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
+    """NSGA-II search box for [kp, ki, kd] from the linear analysis (``linear``)."""
+    from . import linear
+
+    b = linear.position_pid_bounds(motor, drive, scheme=scheme)
+    return b
+
+
+def _gain_rows(name, gains, n):
+    g = _finite(name, gains)
+    if g.ndim == 1:
+        g = g.reshape(1, -1)
+    if g.ndim != 2 or g.shape[1] != n:
+        raise ParameterError(f"{name}: expected {n} gains per row, got shape {g.shape}")
+    return g
+
+
+def simulate(
+    scheme: str = "six-step",
+    position_gains=None,
+    speed_gains=None,
+    current_gains=None,
+    *,
+    trajectory=None,
+    seed: int = 0,
+    duration: float | None = None,
+    motor: MotorPars | None = None,
+    drive: DrivePars | None = None,
+    cfg: SimCfg | None = None,
+    loop: LoopCfg | None = None,
+    inverter: str | None = None,
+    load_torque: float = 0.0,
+    dt_out: float = 1e-4,
+    f_cut: float | None = None,
+) -> Result:
+    """Cascaded position control, closed loop, for a batch of position-gain sets.
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    position_gains : array_like, optional
+        ``[kp, ki, kd]`` (1/s, 1/s^2, -) or an ``(n, 3)`` array, one candidate per row,
+        simulated in one kernel call.  Default :func:`default_gains`.
+    speed_gains, current_gains : array_like, optional
+        ``[kp, ki]`` shared by the batch; default :func:`default_gains`.
+    trajectory : Trajectory, optional
+        Position reference and load steps; default the seeded random trajectory.
+    seed : int
+        Seed of the default trajectory.
+    duration : float, optional
+        Simulated time (s); default the trajectory's duration.
+    motor, drive, cfg, loop : dataclasses
+        Physics, kernel and cascade settings.
+    inverter : str, optional
+        ``"switching"`` (default) or ``"average"``; overrides ``cfg.fidelity``.
+    load_torque : float
+        Constant load torque added to the trajectory's load steps (N m).
+    dt_out : float
+        Output sample interval (s); the objectives use these samples (IAE) and the exact
+        torque bin means (f2).
+    f_cut : float, optional
+        Cutoff of the torque objective (Hz); default ``objectives.F_CUT_DEFAULT``.
+
+    Returns
+    -------
+    Result
+        With ``objectives``: ``iae`` (rad s), ``thd`` (-, f2), ``final_error`` (rad),
+        ``failed`` (bool); finite for every candidate (failed ones get the penalties).
+    """
+    from . import objectives as obj
+
+    motor = motor or MotorPars()
+    drive = drive or DrivePars()
+    cfg = cfg or SimCfg()
+    loop = loop or LoopCfg()
+    if inverter is not None:
+        if inverter not in FIDELITIES:
+            raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
+        cfg = cfg.replace(fidelity=inverter)
+    if scheme not in SCHEMES:
+        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    if trajectory is None:
+        trajectory = default_trajectory(seed=seed)
+    if duration is None:
+        duration = trajectory.duration
+    n_per = _check_duration(duration, drive)
+    dflt = default_gains(scheme, motor, drive)
+    pos = _gain_rows("position_gains", dflt["position"] if position_gains is None
+                     else position_gains, 3)  # fmt: skip
+    single = position_gains is None or np.asarray(position_gains).ndim == 1
+    spd = _finite("speed_gains", dflt["speed"] if speed_gains is None else speed_gains)
+    cur = _finite("current_gains", dflt["current"] if current_gains is None else current_gains)
+    if spd.shape != (2,) or cur.shape != (2,):
+        raise ParameterError("speed_gains and current_gains: two gains [kp, ki] each")
+    _finite("load_torque", load_torque)
+    _finite("dt_out", dt_out)
+    if dt_out <= 0:
+        raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+    T = drive.T_pwm
+    dur = n_per * T
+    P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
+                theta0=float(trajectory.reference(np.array([0.0]))[0]))  # fmt: skip
+    tk = np.arange(n_per) * T
+    ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
+    TL = np.ascontiguousarray(trajectory.load_torque(tk) + float(load_torque), dtype=float)
+    cpar = np.zeros(ctl.N_CPAR)
+    cpar[ctl.C_MODE] = ctl.MODE_CLOSED
+    cpar[ctl.C_ANGLE_COMP] = 1.0 if loop.angle_compensation else 0.0
+    cpar[ctl.C_W_KP], cpar[ctl.C_W_KI] = spd
+    cpar[ctl.C_W_MAX] = loop.w_max
+    cpar[ctl.C_U_MAX] = loop.duty_max if scheme == "six-step" else loop.i_max
+    cpar[ctl.C_I_KP], cpar[ctl.C_I_KI] = cur
+    cpar[ctl.C_V_MAX] = drive.Vdc / math.sqrt(3.0) if loop.v_max is None else loop.v_max
+    cpar[ctl.C_TF] = dflt["Tf"] if loop.Tf is None else loop.Tf
+    cpar[ctl.C_N_POS] = loop.n_pos
+    cpar[ctl.C_N_SPD] = loop.n_spd
+    cpar[ctl.C_ENC_BITS] = loop.encoder_bits
+    cpar[ctl.C_SPEED_SENSOR] = SPEED_SENSORS[loop.speed_sensor]
+    cpar[ctl.C_TF_SPEED] = loop.Tf_speed
+    n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
+    out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
+    settings = {
+        "scheme": scheme,
+        "fidelity": cfg.fidelity,
+        "motor": motor.as_dict(),
+        "drive": {"Vdc": drive.Vdc, "f_pwm": drive.f_pwm},
+        "duration": dur,
+        "speed_gains": spd.tolist(),
+        "current_gains": cur.tolist(),
+        "loop": loop.__dict__,
+        "gains_source": dflt["source"],
+    }
+    res = make_result(P, out, en, st, n_out, single=False, settings=settings)
+    t = res.t
+    th_ref = res.series["theta_ref"]
+    th = res.series["theta_m"]
+    ok = ~res.stats["failed"]
+    with np.errstate(all="ignore"):
+        f1 = obj.iae(t, th_ref, th)
+        f2 = obj.torque_distortion(
+            res.series["torque_mean"][:, 1:],
+            1.0 / dt_out,
+            obj.F_CUT_DEFAULT if f_cut is None else f_cut,
+            torque_sq=res.series["torque_sq_mean"][:, 1:],
+        )
+    f1, f2, failed = obj.safe_objectives(f1, f2, ok)
+    final = np.abs(th_ref[:, -1] - th[:, -1])
+    final = np.where(failed | ~np.isfinite(final), obj.PENALTY_IAE, final)
+    res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
+    res.settings["position_gains"] = pos.tolist()
+    if single:
+        res = _squeeze(res)
+    return res
+
+
+def _squeeze(res: Result) -> Result:
+    """The single-candidate view of a batch-of-one result."""
+    res.series = {k: v[0] for k, v in res.series.items()}
+    res.energy = {k: v[0] for k, v in res.energy.items()}
+    res.stats = {k: v[0] for k, v in res.stats.items()}
+    res.objectives = {k: v[0] for k, v in res.objectives.items()}
+    res.single = True
+    return res

@@ -1,0 +1,152 @@
+"""Speed benchmarks: wall time per simulated second, medians of repeated runs, one process.
+
+Run with ``make bench``.  The machine is shared and noisy, so every figure is the median
+of several repeats and the comparisons are ratios measured in the same run.
+
+Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
+
+* open loop six-step, duty 0.6, load 0.02 N m (continuous conduction), switching and
+  average fidelity, one candidate on one core and a batch of 10 on both cores;
+* open loop FOC, vq = 5 V, switching;
+* the same averaged six-step model through python-control (``input_output_response`` on
+  the ``nlsys`` of :mod:`bldc_course.linear`) and through ``scipy.integrate.solve_ivp``;
+* import plus first simulation with a warm numba cache, in a fresh interpreter;
+* closed loop (cascaded position control on the default trajectory), when available.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import numba
+import numpy as np
+
+from bldc_course.simulate import run_open_loop
+
+REPEATS = int(os.environ.get("BENCH_REPEATS", "7"))
+OPEN = dict(duty=0.6, load_torque=0.02, dt_out=1e-4)
+
+
+def median_time(fn, repeats=REPEATS):
+    fn()  # warm-up (compilation, caches)
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def per_sim_second(seconds, duration, n=1):
+    """ms of wall time per simulated second per candidate."""
+    return 1e3 * seconds / duration / n
+
+
+def bench_open_loop(results):
+    numba.set_num_threads(1)
+    dur = 1.0
+    t = median_time(lambda: run_open_loop("six-step", duration=dur, **OPEN))
+    results["six-step switching, 1 cand, 1 core"] = per_sim_second(t, dur)
+    t = median_time(lambda: run_open_loop("six-step", duration=dur, inverter="average", **OPEN))
+    results["six-step average, 1 cand, 1 core"] = per_sim_second(t, dur)
+    kw = dict(v_dq=(0.0, 5.0), load_torque=0.02, dt_out=1e-4)
+    t = median_time(lambda: run_open_loop("foc", duration=dur, **kw))
+    results["FOC switching, 1 cand, 1 core"] = per_sim_second(t, dur)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    duties = np.linspace(0.5, 0.7, 10)
+    batch = dict(OPEN, duty=duties)
+    t = median_time(lambda: run_open_loop("six-step", duration=dur, **batch))
+    results["six-step switching, batch 10, all cores"] = per_sim_second(t, dur, 10)
+    t = median_time(lambda: run_open_loop("six-step", duration=dur, inverter="average", **batch))
+    results["six-step average, batch 10, all cores"] = per_sim_second(t, dur, 10)
+
+
+def bench_reference_tools(results):
+    """The same averaged six-step job through python-control and scipy."""
+    import control as ct
+    from scipy.integrate import solve_ivp
+
+    from bldc_course.linear import plant_params, six_step_nlsys, six_step_rhs
+
+    dur = 1.0
+    t_eval = np.arange(0.0, dur, 1e-4)
+    sys_ = six_step_nlsys()
+    U = np.vstack([np.full_like(t_eval, 0.6), np.full_like(t_eval, 0.02)])
+    t = median_time(lambda: ct.input_output_response(sys_, t_eval, U, X0=[0, 0, 0]), repeats=3)
+    results["python-control input_output_response (average model)"] = per_sim_second(t, dur)
+    from bldc_course.params import DrivePars, MotorPars
+
+    params = plant_params(MotorPars(), DrivePars())
+
+    def rhs(tt, x):
+        return six_step_rhs(tt, x, [0.6, 0.02], params)
+
+    t = median_time(lambda: solve_ivp(rhs, (0, dur), [0, 0, 0], t_eval=t_eval), repeats=3)
+    results["scipy solve_ivp RK45 (average model)"] = per_sim_second(t, dur)
+
+
+def bench_startup(results):
+    code = (
+        "import time; t0 = time.perf_counter();"
+        "from bldc_course.simulate import run_open_loop;"
+        "run_open_loop('six-step', duty=0.6, duration=0.01);"
+        "print(time.perf_counter() - t0)"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)  # warm
+    ts = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+        ts.append(float(out.stdout.decode().split()[-1]))
+    results["import + first simulation, warm cache (s)"] = statistics.median(ts)
+
+
+def bench_closed_loop(results):
+    try:
+        from bldc_course.simulate import simulate
+    except ImportError:
+        return
+    from bldc_course.simulate import default_trajectory
+
+    traj = default_trajectory()
+    dur = traj.duration
+    numba.set_num_threads(1)
+    for scheme in ("six-step", "foc"):
+        t = median_time(lambda s=scheme: simulate(s, trajectory=traj), repeats=5)
+        results[f"closed loop {scheme} switching, 1 cand, 1 core"] = per_sim_second(t, dur)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for scheme in ("six-step", "foc"):
+        from bldc_course.simulate import default_gains
+
+        g = np.repeat(np.atleast_2d(default_gains(scheme)["position"]), 10, axis=0)
+        g = g * np.linspace(0.8, 1.2, 10)[:, None]
+        t10 = median_time(lambda s=scheme, g=g: simulate(s, position_gains=g, trajectory=traj))
+        t1 = median_time(lambda s=scheme, g=g: [simulate(s, position_gains=r) for r in g[:1]])
+        results[f"closed loop {scheme}, batch 10, all cores"] = per_sim_second(t10, dur, 10)
+        results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = 10 * t1 / t10
+
+
+def main():
+    results = {}
+    bench_open_loop(results)
+    bench_reference_tools(results)
+    bench_startup(results)
+    bench_closed_loop(results)
+    ref = results["six-step average, 1 cand, 1 core"]
+    print(f"{'job':62s} {'ms per simulated s':>20s}")
+    for k, v in results.items():
+        if "(s)" in k or "speed-up" in k:
+            print(f"{k:62s} {v:20.3g}")
+        else:
+            print(f"{k:62s} {v:20.3g}   ({v / ref:6.1f} x our average model)")
+    if len(sys.argv) > 1:
+        with open(sys.argv[1], "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,211 @@
+"""Controllers and the closed cascade: each test fails when a control law is wrong."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bldc_course import control as ctl
+from bldc_course.params import ParameterError
+from bldc_course.simulate import LoopCfg, default_gains, simulate
+from bldc_course.trajectory import Trajectory
+
+Ts = 5e-5
+
+
+def run_pid(r, y, kp, ki, kd, Tf, umax):
+    """The compiled pid_step driven over arrays, as the kernel calls it."""
+    I = D = 0.0
+    out = []
+    for k in range(len(y)):
+        yp = y[k - 1] if k else y[0]
+        u, I, D = ctl.pid_step(I, D, yp, r[k], y[k], kp, ki, kd, Tf, Ts, umax)
+        out.append(u)
+    return np.array(out)
+
+
+def test_pid_equals_the_law_by_hand():
+    rng = np.random.default_rng(1)
+    r = np.repeat(rng.uniform(-1, 1, 20), 10)
+    y = np.cumsum(rng.normal(0, 0.01, r.size))
+    kp, ki, kd, Tf, umax = 40.0, 900.0, 0.05, 2e-4, 25.0
+    u = run_pid(r, y, kp, ki, kd, Tf, umax)
+    # by hand, the first three samples
+    e0 = r[0] - y[0]
+    assert u[0] == pytest.approx(kp * e0 + ki * Ts * e0)
+    D1 = -kd / (Tf + Ts) * (y[1] - y[0])
+    e1 = r[1] - y[1]
+    assert u[1] == pytest.approx(kp * e1 + ki * Ts * (e0 + e1) + D1)
+    np.testing.assert_allclose(u, ctl.pid_reference(r, y, kp, ki, kd, Tf, Ts, umax), rtol=1e-12)
+
+
+def test_pi_equals_the_backward_form_of_the_linear_design():
+    e = np.sin(np.arange(50) * 0.3)
+    u = ctl.pi_reference(e, np.zeros_like(e), 2.0, 300.0, Ts, 1e9)
+    np.testing.assert_allclose(u, 2.0 * e + 300.0 * Ts * np.cumsum(e), rtol=1e-12)
+
+
+def test_no_derivative_kick_on_a_setpoint_step():
+    r = np.r_[np.zeros(10), np.ones(10)]
+    y = np.zeros(20)
+    u = run_pid(r, y, 0.0, 0.0, 1.0, 1e-4, 1e9)
+    assert np.all(u == 0.0)  # a reference step moves no derivative term
+    u2 = run_pid(np.zeros(20), r, 0.0, 0.0, 1.0, 1e-4, 1e9)
+    assert u2[10] < -1000  # a measurement step does
+
+
+def test_anti_windup_bounds_the_integrator_and_recovers_faster():
+    """A plant that saturates: integrator with clamping stays bounded and unwinds sooner."""
+
+    def closed(clamp):
+        y, I, out = 0.0, 0.0, []
+        for _ in range(4000):
+            r = 1.0
+            e = r - y
+            I_try = I + 50.0 * Ts * e
+            v = 1.0 * e + I_try
+            if clamp and ((v > 0.2 and e > 0) or (v < -0.2 and e < 0)):
+                I_try = I
+            I = I_try
+            u = min(max(1.0 * e + I, -0.2), 0.2)
+            y += Ts * 20.0 * u
+            out.append((y, I))
+        return np.array(out)
+
+    a, b = closed(True), closed(False)
+    assert np.abs(a[:, 1]).max() < 0.25 < np.abs(b[:, 1]).max()
+    over_a = a[:, 0].max() - 1.0
+    over_b = b[:, 0].max() - 1.0
+    assert over_a < 0.5 * over_b
+    # and the kernel's pid_step clamps the same way
+    I = 0.0
+    for _ in range(1000):
+        _, I, _ = ctl.pid_step(I, 0.0, 0.0, 10.0, 0.0, 1.0, 100.0, 0.0, 0.0, Ts, 0.5)
+    assert I == 0.0
+
+
+def test_clarke_park_round_trip_and_constant_dq():
+    th = np.linspace(0, 4 * math.pi, 50)
+    for vd, vq in ((0.3, -1.2), (1.0, 0.0)):
+        for t in th:
+            va, vb, vc = ctl.inv_park_abc(vd, vq, t)
+            assert va + vb + vc == pytest.approx(0.0, abs=1e-12)
+            d, q = ctl.park(va, vb, vc, t)
+            assert (d, q) == pytest.approx((vd, vq), abs=1e-12)
+    # a balanced set along the back-EMF maps to a constant +q
+    for t in th:
+        f = np.sin([t, t - 2 * math.pi / 3, t + 2 * math.pi / 3])
+        d, q = ctl.park(*f, t)
+        assert (d, q) == pytest.approx((0.0, 1.0), abs=1e-12)
+
+
+# --- closed loop -------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def defaults():
+    return {s: simulate(s) for s in ("six-step", "foc")}
+
+
+@pytest.mark.parametrize("scheme", ["six-step", "foc"])
+def test_default_gains_settle_on_the_default_trajectory(defaults, scheme):
+    r = defaults[scheme]
+    assert not r.objectives["failed"]
+    assert r.objectives["final_error"] < 2e-3  # rad, after the 0.2 s final hold
+    # every hold is reached within 0.06 s of its move (speed-limited at 100 rad/s)
+    err = np.abs(r.theta_ref - r.theta_m)
+    for t0 in (0.0, 0.1, 0.2, 0.3, 0.4):
+        k = (r.t > t0 + 0.08) & (r.t < t0 + 0.1)
+        assert err[k].max() < 0.02
+
+
+@pytest.mark.parametrize("scheme", ["six-step", "foc"])
+def test_load_step_is_rejected(scheme):
+    traj = Trajectory(0.4, (0.0,), (1.0,), load_steps=((0.2, 0.03),))
+    r = simulate(scheme, trajectory=traj)
+    err = r.theta_ref - r.theta_m
+    k_dip = (r.t > 0.2) & (r.t < 0.25)
+    assert np.abs(err[k_dip]).max() > 1e-4  # the step is felt ...
+    assert abs(err[-1]) < 1e-3  # ... and the integral action removes it
+
+
+@pytest.mark.parametrize("scheme", ["six-step", "foc"])
+def test_unstable_gains_take_the_penalty_path(scheme):
+    from bldc_course.objectives import PENALTY_IAE
+
+    g = np.array([[300.0, 1000.0, 0.0], [-300.0, 0.0, 0.0], [1e7, 1e10, 10.0]])
+    r = simulate(scheme, position_gains=g)
+    o = r.objectives
+    assert not o["failed"][0]
+    assert all(np.isfinite(o[k]).all() for k in ("iae", "thd", "final_error"))
+    # a negative gain runs away from the reference: dominated by the stable one
+    assert o["iae"][1] > o["iae"][0] and o["final_error"][1] > 0.1
+    bad = simulate(scheme, position_gains=[300.0, 1000.0, 0.0], speed_gains=[-0.5, -100.0])
+    assert bad.objectives["failed"] or bad.objectives["iae"] > 10 * o["iae"][0]
+    assert np.isfinite(bad.objectives["iae"]) and bad.objectives["iae"] <= PENALTY_IAE
+
+
+def test_same_seed_same_objectives_to_the_bit():
+    g = [[300.0, 1000.0, 0.0], [100.0, 0.0, 0.02]]
+    a = simulate("six-step", position_gains=g, seed=3).objectives
+    b = simulate("six-step", position_gains=g, seed=3).objectives
+    c = simulate("six-step", position_gains=g, seed=4).objectives
+    assert np.array_equal(a["iae"], b["iae"]) and np.array_equal(a["thd"], b["thd"])
+    assert not np.array_equal(a["iae"], c["iae"])
+
+
+def test_batch_equals_single_closed_loop():
+    g = np.array([[300.0, 1000.0, 0.0], [100.0, 0.0, 0.02], [50.0, 100.0, 0.0]])
+    batch = simulate("foc", position_gains=g)
+    for k in range(3):
+        one = simulate("foc", position_gains=g[k])
+        np.testing.assert_array_equal(batch.theta_m[k], one.theta_m)
+        assert batch.objectives["thd"][k] == one.objectives["thd"]
+
+
+def test_foc_has_less_torque_ripple_than_six_step_at_comparable_tracking(defaults):
+    """The paper's expectation, on a sinusoidal-EMF motor where FOC is the matched drive;
+    with the paper's trapezoidal EMF the comparison is the notebooks' finding."""
+    from bldc_course.params import MotorPars
+
+    m = MotorPars(emf_shape="sinusoidal")
+    six = simulate("six-step", motor=m).objectives
+    foc = simulate("foc", motor=m).objectives
+    assert abs(foc["iae"] - six["iae"]) < 0.1 * six["iae"]
+    assert foc["thd"] < six["thd"]
+
+
+def test_sensors_encoder_and_hall():
+    base = simulate("six-step").objectives
+    enc = simulate("six-step", loop=LoopCfg(encoder_bits=12, speed_sensor="encoder")).objectives
+    assert not enc["failed"] and enc["final_error"] < 5e-3  # 12 bits: 1.5 mrad quantum
+    assert enc["thd"] > base["thd"]  # the differenced speed is noisy: more torque ripple
+    # A finding, kept: speed from Hall edges (60 electrical degrees apart, none at
+    # standstill) cannot carry the speed PI designed for ideal sensing; holding a
+    # position then limit-cycles.  The lecture shows it; here it is pinned as a number.
+    hall = simulate("six-step", loop=LoopCfg(speed_sensor="hall")).objectives
+    assert not hall["failed"] and np.isfinite(hall["iae"])
+    assert hall["iae"] > 3 * base["iae"]
+
+
+def test_slower_outer_loops_still_track():
+    r = simulate("foc", loop=LoopCfg(n_pos=10, n_spd=2))
+    assert not r.objectives["failed"] and r.objectives["final_error"] < 5e-3
+
+
+def test_bad_loop_settings_are_refused():
+    for kw, word in (
+        (dict(w_max=-1), "w_max"),
+        (dict(n_pos=0), "n_pos"),
+        (dict(encoder_bits=40), "encoder_bits"),
+        (dict(speed_sensor="radar"), "speed_sensor"),
+    ):
+        with pytest.raises(ParameterError, match=word):
+            LoopCfg(**kw)
+    with pytest.raises(ParameterError, match="position_gains"):
+        simulate("six-step", position_gains=[1.0, 2.0])
+    with pytest.raises(ParameterError, match="position_gains"):
+        simulate("six-step", position_gains=[1.0, float("nan"), 0.0])
+
+
+def test_default_gains_documented_units():
+    d = default_gains("foc")
+    assert len(d["position"]) == 3 and len(d["speed"]) == 2 and d["Tf"] > 0
