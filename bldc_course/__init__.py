@@ -27,6 +27,7 @@ from .simulate import (
     run_open_loop,
     simulate,
 )
+from .tuning import TuningRun, load_run, save_run, select_solutions, tune
 
 #: True under the notebook tests (``BLDC_COURSE_TEST=1``): heavy cells shrink.
 QUICK = os.environ.get("BLDC_COURSE_TEST") == "1"
@@ -34,6 +35,7 @@ QUICK = os.environ.get("BLDC_COURSE_TEST") == "1"
 __all__ = [
     "QUICK",
     "TABLE_I",
+    "TuningRun",
     "DrivePars",
     "LoopCfg",
     "MotorPars",
@@ -44,8 +46,12 @@ __all__ = [
     "default_position_bounds",
     "default_trajectory",
     "line_to_line_ke_motor",
+    "load_run",
     "paper_motor",
     "paper_text_drive",
     "run_open_loop",
+    "save_run",
+    "select_solutions",
     "simulate",
+    "tune",
 ]

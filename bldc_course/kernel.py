@@ -171,16 +171,34 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     cmd_next = np.zeros(3)
     duties = np.zeros(3)
     # the PWM schedule of one period: up to 7 sub-periods with a fixed switch state
-    sub_end = np.zeros(8)
-    sub_phase = np.zeros(8, dtype=np.int64)
-    sub_cv = np.zeros((8, 3))
-    edges = np.zeros(8)
+    # FOC freezes the back-EMF once per window of T/m <= dt_max (window edges are extra
+    # breakpoints of the schedule)
+    m_win = max(1, int(math.ceil(T / dtmax - 1e-9)))
+    t_win = T / m_win
+    sub_end = np.zeros(8 + m_win)
+    sub_phase = np.zeros(8 + m_win, dtype=np.int64)
+    sub_cv = np.zeros((8 + m_win, 3))
+    edges = np.zeros(8 + m_win)
     nper = TL.shape[0]
     for k in range(N_E):
         en[k] = 0.0
     for k in range(N_S):
         st[k] = 0.0
     en[E_KIN0] = 0.5 * J * w * w
+    # energy and statistics accumulators live in registers; written out at the end
+    acc_dc = 0.0
+    acc_cu = 0.0
+    acc_air = 0.0
+    acc_fr = 0.0
+    acc_load = 0.0
+    acc_wint = 0.0
+    acc_teint = 0.0
+    acc_te2int = 0.0
+    acc_twin = 0.0
+    acc_ipeak = 0.0
+    acc_nint = 0.0
+    acc_fail = 0.0
+    acc_tfail = 0.0
     # controller settings and state as tuples: a control step then moves no arrays
     c = (
         cpar[0], cpar[1], cpar[2], cpar[3], cpar[4], cpar[5], cpar[6], cpar[7],
@@ -269,8 +287,11 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     edges[1 + 2 * j] = 0.5 * T * (1.0 - duties[j])
                     edges[2 + 2 * j] = 0.5 * T * (1.0 + duties[j])
                 edges[7] = T
-                edges.sort()
-                for j in range(7):
+                for j in range(1, m_win):
+                    edges[7 + j] = j * t_win
+                ne = 7 + m_win
+                edges[:ne].sort()
+                for j in range(ne - 1):
                     if edges[j + 1] - edges[j] <= tres:
                         continue
                     mid = 0.5 * (edges[j] + edges[j + 1])
@@ -286,6 +307,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         if not locked:
             f0a, f0b, f0c = emf_shape(th, shape)
             acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) / J
+        # FOC: no diodes conduct and no Hall edge cuts the period, so the back-EMF is
+        # frozen once per window (the same second-order freeze as one interval of length
+        # t_win <= dt_max, predicted to the window's middle)
+        freeze_win = scheme == SCHEME_FOC and fid == 0 and not hall_events
+        win = -1
+        pfa = pfb = pfc = 0.0
+        pwm_ = 0.0
         for j in range(nsub):
             t_end = k * T + sub_end[j]
             phase = sub_phase[j]
@@ -293,6 +321,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 cv0 = sub_cv[j, 0]
                 cv1 = sub_cv[j, 1]
                 cv2 = sub_cv[j, 2]
+            if freeze_win:
+                wj = int(math.floor((t - k * T) / t_win + 1e-6))
+                if wj != win:
+                    win = wj
+                    sm = k * T + (wj + 0.5) * t_win - t
+                    pwm_ = w + sm * acc
+                    pfa, pfb, pfc = emf_shape(th + p * sm * (w + 0.5 * sm * acc), shape)
             while True:
                 rem = t_end - t
                 if rem <= tres:
@@ -319,9 +354,14 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 n0 = n1 = n2 = d0 = d1 = d2 = 0
                 v0 = v1 = v2 = u0 = u1 = u2 = vn = 0.0
                 for _pass in range(2):
-                    wm = w + 0.5 * h * acc
-                    thm = th + p * h * (0.5 * w + 0.125 * h * acc)
-                    fa, fb, fc = emf_shape(thm, shape)
+                    if freeze_win:
+                        wm = pwm_
+                        fa = pfa
+                        fb = pfb
+                        fc = pfc
+                    else:
+                        wm = w + 0.5 * h * acc
+                        fa, fb, fc = emf_shape(th + p * h * (0.5 * w + 0.125 * h * acc), shape)
                     e0 = ke * wm * fa
                     e1 = ke * wm * fb
                     e2 = ke * wm * fc
@@ -386,9 +426,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     + 2.0 * (a0 * b0 + a1 * b1 + a2 * b2) * tau * oneE
                     + (b0 * b0 + b1 * b1 + b2 * b2) * 0.5 * tau * oneE2
                 )
-                en[E_DC] += n0 * v0 * q0 + n1 * v1 * q1 + n2 * v2 * q2
-                en[E_CU] += R * cu
-                en[E_AIR] += e0 * q0 + e1 * q1 + e2 * q2
+                acc_dc += n0 * v0 * q0 + n1 * v1 * q1 + n2 * v2 * q2
+                acc_cu += R * cu
+                acc_air += e0 * q0 + e1 * q1 + e2 * q2
                 teint = ti * h + dT * tau * oneE
                 te2int = ti * ti * h + 2.0 * ti * dT * tau * oneE + dT * dT * 0.5 * tau * oneE2
                 A0 = 0.0
@@ -401,8 +441,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     w1, wint = _mech(w, h, beta, lam, A0, C0, E)
                     # friction: integral of w^2 with w taken linear over the interval (|error| ~
                     # h^2 |w w''| / 30: 1e-9 of the friction loss here)
-                    en[E_FR] += B * h / 3.0 * (w * w + w * w1 + w1 * w1)
-                    en[E_LOAD] += TLk * wint
+                    acc_fr += B * h / 3.0 * (w * w + w * w1 + w1 * w1)
+                    acc_load += TLk * wint
                 # ---- output samples falling inside (t, t + h] ----
                 s_prev = 0.0
                 E_prev = 1.0
@@ -482,20 +522,20 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     t_edge = t + h
                     edge_dir = direction
                 if t >= tstat - 0.5 * tres:
-                    st[S_WINT] += wint
-                    st[S_TEINT] += teint
-                    st[S_TE2INT] += te2int
-                    st[S_TWIN] += h
-                    st[S_IPEAK] = max(st[S_IPEAK], max(abs(i0), max(abs(i1), abs(i2))))
+                    acc_wint += wint
+                    acc_teint += teint
+                    acc_te2int += te2int
+                    acc_twin += h
+                    acc_ipeak = max(acc_ipeak, max(abs(i0), max(abs(i1), abs(i2))))
                 t = t + h
-                st[S_NINT] += 1.0
+                acc_nint += 1.0
                 if not (abs(i0) + abs(i1) + abs(i2) < P[P_DIVERGE_I] and abs(w) < P[P_DIVERGE_W]):
-                    st[S_FAIL] = 1.0
-                    st[S_TFAIL] = t
+                    acc_fail = 1.0
+                    acc_tfail = t
                     break
-            if st[S_FAIL] != 0.0:
+            if acc_fail != 0.0:
                 break
-        if st[S_FAIL] != 0.0:
+        if acc_fail != 0.0:
             break
         for j in range(3):
             cmd[j] = cmd_next[j]
@@ -504,6 +544,19 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         for n in range(nout, out.shape[0]):
             for ch in range(N_CH):
                 out[n, ch] = out[nout - 1, ch]
+    en[E_DC] = acc_dc
+    en[E_CU] = acc_cu
+    en[E_AIR] = acc_air
+    en[E_FR] = acc_fr
+    en[E_LOAD] = acc_load
+    st[S_WINT] = acc_wint
+    st[S_TEINT] = acc_teint
+    st[S_TE2INT] = acc_te2int
+    st[S_TWIN] = acc_twin
+    st[S_IPEAK] = acc_ipeak
+    st[S_NINT] = acc_nint
+    st[S_FAIL] = acc_fail
+    st[S_TFAIL] = acc_tfail
     en[E_KIN1] = 0.5 * J * w * w
     en[E_MAG1] = 0.5 * Ls * (i0 * i0 + i1 * i1 + i2 * i2)
     return nout
