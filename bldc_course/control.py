@@ -70,7 +70,7 @@ C_TF, C_N_POS, C_N_SPD = 9, 10, 11
 C_ENC_BITS, C_SPEED_SENSOR, C_TF_SPEED = 12, 13, 14
 N_CPAR = 16
 CPAR_NAMES = (
-    "mode (0 open, 1 closed)",
+    "mode (0 open, 1 closed position loop, 2 speed loop alone)",
     "angle compensation (0/1)",
     "speed PI kp (duty s/rad or A s/rad)",
     "speed PI ki (duty/rad or A/rad)",
@@ -87,7 +87,7 @@ CPAR_NAMES = (
     "speed measurement filter time constant (s)",
     "reserved",
 )
-MODE_OPEN, MODE_CLOSED = 0, 1
+MODE_OPEN, MODE_CLOSED, MODE_SPEED = 0, 1, 2
 
 # ---- controller state (a tuple in the kernel) ---------------------------------------------
 STATE_NAMES = (
@@ -190,13 +190,20 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
         return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g1), (va), vb, vc
     npos = int(c[C_N_POS])
     nspd = int(c[C_N_SPD])
-    if k % npos == 0:
+    if c[C_MODE] > 1.5:
+        w_ref = ref  # speed loop alone (stage 1): the reference is a speed (rad/s)
+    elif k % npos == 0:
         w_ref, pid_I, pid_D = pid_step(
             pid_I, pid_D, y_prev, ref, theta_m_meas, g0, g1, g2, c[C_TF], npos * T, c[C_W_MAX]
         )
         y_prev = theta_m_meas
     if k % nspd == 0:
-        u_spd, spd_I = pi_step(spd_I, w_ref, w, c[C_W_KP], c[C_W_KI], nspd * T, c[C_U_MAX])
+        wkp = c[C_W_KP]
+        wki = c[C_W_KI]
+        if c[C_MODE] > 1.5:
+            wkp = g0  # stage 1: each candidate carries its own speed PI gains
+            wki = g1
+        u_spd, spd_I = pi_step(spd_I, w_ref, w, wkp, wki, nspd * T, c[C_U_MAX])
     if scheme == 0:
         return (
             (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, u_spd),

@@ -24,6 +24,7 @@ __all__ = [
     "Result",
     "run_open_loop",
     "simulate",
+    "simulate_speed",
     "LoopCfg",
     "default_gains",
     "default_trajectory",
@@ -520,6 +521,112 @@ def _gain_rows(name, gains, n):
     return g
 
 
+def _closed_cpar(scheme, mode, spd, cur, loop, drive, Tf_default):
+    """The controller settings vector of the cascade (see ``control.CPAR_NAMES``)."""
+    cpar = np.zeros(ctl.N_CPAR)
+    cpar[ctl.C_MODE] = mode
+    cpar[ctl.C_ANGLE_COMP] = 1.0 if loop.angle_compensation else 0.0
+    cpar[ctl.C_W_KP], cpar[ctl.C_W_KI] = spd
+    cpar[ctl.C_W_MAX] = loop.w_max
+    cpar[ctl.C_U_MAX] = loop.duty_max if scheme == "six-step" else loop.i_max
+    cpar[ctl.C_I_KP], cpar[ctl.C_I_KI] = cur
+    cpar[ctl.C_V_MAX] = drive.Vdc / math.sqrt(3.0) if loop.v_max is None else loop.v_max
+    cpar[ctl.C_TF] = Tf_default if loop.Tf is None else loop.Tf
+    cpar[ctl.C_N_POS] = loop.n_pos
+    cpar[ctl.C_N_SPD] = loop.n_spd
+    cpar[ctl.C_ENC_BITS] = loop.encoder_bits
+    cpar[ctl.C_SPEED_SENSOR] = SPEED_SENSORS[loop.speed_sensor]
+    cpar[ctl.C_TF_SPEED] = loop.Tf_speed
+    return cpar
+
+
+def _resolve(motor, drive, cfg, loop, inverter, scheme):
+    motor = motor or MotorPars()
+    drive = drive or DrivePars()
+    cfg = cfg or SimCfg()
+    loop = loop or LoopCfg()
+    if inverter is not None:
+        if inverter not in FIDELITIES:
+            raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
+        cfg = cfg.replace(fidelity=inverter)
+    if scheme not in SCHEMES:
+        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    return motor, drive, cfg, loop
+
+
+def simulate_speed(
+    scheme: str = "six-step",
+    speed_gains=None,
+    current_gains=None,
+    *,
+    speed_ref=50.0,
+    t_step: float = 0.005,
+    duration: float = 0.05,
+    motor: MotorPars | None = None,
+    drive: DrivePars | None = None,
+    cfg: SimCfg | None = None,
+    loop: LoopCfg | None = None,
+    inverter: str | None = None,
+    load_torque=0.0,
+    dt_out: float = 2e-5,
+) -> Result:
+    """The speed loop alone (the paper's stage 1, position loop open).
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    speed_gains : array_like, optional
+        ``[kp, ki]`` or an ``(n, 2)`` array, one candidate per row (six-step: duty s/rad,
+        duty/rad; FOC: A s/rad, A/rad).  Default :func:`default_gains`.
+    current_gains : array_like, optional
+        FOC current PI ``[kp (V/A), ki (V/(A s))]``.
+    speed_ref : float or callable
+        A speed step of this size (rad/s) at ``t_step`` (s), or a function of time.
+    t_step, duration : float
+        Step time and simulated time (s).
+    motor, drive, cfg, loop, inverter
+        As :func:`simulate`.
+    load_torque : float or callable
+        Load torque (N m), constant or a function of time (s).
+    dt_out : float
+        Output sample interval (s).
+
+    Returns
+    -------
+    Result
+        ``omega_ref`` holds the reference; ``command`` the duty (six-step) or q voltage.
+    """
+    motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
+    n_per = _check_duration(duration, drive)
+    dflt = default_gains(scheme, motor, drive)
+    g = _gain_rows("speed_gains", dflt["speed"] if speed_gains is None else speed_gains, 2)
+    single = speed_gains is None or np.asarray(speed_gains).ndim == 1
+    cur = _finite("current_gains", dflt["current"] if current_gains is None else current_gains)
+    _finite("dt_out", dt_out)
+    if dt_out <= 0:
+        raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+    T = drive.T_pwm
+    tk = np.arange(n_per) * T
+    if callable(speed_ref):
+        ref = np.asarray(speed_ref(tk), dtype=float) * np.ones(n_per)
+    else:
+        ref = np.where(tk >= t_step, float(_finite("speed_ref", speed_ref)), 0.0)
+    if not np.all(np.isfinite(ref)):
+        raise ParameterError("speed_ref: the reference contains NaN or inf")
+    TL = _load_profile(load_torque, n_per, T)
+    P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out)
+    cpar = _closed_cpar(scheme, ctl.MODE_SPEED, g[0], cur, loop, drive, 0.0)
+    gains = np.hstack([g, np.zeros((g.shape[0], 1))])
+    n_out = int(math.floor(n_per * T / dt_out + 1e-9)) + 1
+    out, en, st = run_kernel(P, cpar, gains, np.ascontiguousarray(TL), ref, n_out)
+    settings = {"scheme": scheme, "fidelity": cfg.fidelity, "speed_gains": g.tolist(),
+                "current_gains": cur.tolist(), "duration": n_per * T}  # fmt: skip
+    res = make_result(P, out, en, st, n_out, single=False, settings=settings)
+    res.objectives = {}
+    return _squeeze(res) if single else res
+
+
 def simulate(
     scheme: str = "six-step",
     position_gains=None,
@@ -609,20 +716,7 @@ def simulate(
     tk = np.arange(n_per) * T
     ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
     TL = np.ascontiguousarray(trajectory.load_torque(tk) + float(load_torque), dtype=float)
-    cpar = np.zeros(ctl.N_CPAR)
-    cpar[ctl.C_MODE] = ctl.MODE_CLOSED
-    cpar[ctl.C_ANGLE_COMP] = 1.0 if loop.angle_compensation else 0.0
-    cpar[ctl.C_W_KP], cpar[ctl.C_W_KI] = spd
-    cpar[ctl.C_W_MAX] = loop.w_max
-    cpar[ctl.C_U_MAX] = loop.duty_max if scheme == "six-step" else loop.i_max
-    cpar[ctl.C_I_KP], cpar[ctl.C_I_KI] = cur
-    cpar[ctl.C_V_MAX] = drive.Vdc / math.sqrt(3.0) if loop.v_max is None else loop.v_max
-    cpar[ctl.C_TF] = dflt["Tf"] if loop.Tf is None else loop.Tf
-    cpar[ctl.C_N_POS] = loop.n_pos
-    cpar[ctl.C_N_SPD] = loop.n_spd
-    cpar[ctl.C_ENC_BITS] = loop.encoder_bits
-    cpar[ctl.C_SPEED_SENSOR] = SPEED_SENSORS[loop.speed_sensor]
-    cpar[ctl.C_TF_SPEED] = loop.Tf_speed
+    cpar = _closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
     n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
     out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
     settings = {
