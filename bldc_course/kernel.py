@@ -371,13 +371,16 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     # events located with this freeze; on the second pass (after a cut) an event of
                     # the first pass stays the cause of the cut unless an earlier one appears
                     hnew = h
+                    Eh = math.exp(-h * lam)
                     for xx in range(3):
                         dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
                         ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
                         ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
                         if dx != 0 and ix != 0.0:
                             ax = ux / R
-                            if ax * ix < 0.0:
+                            # a diode current heading through zero within h (its value at
+                            # h has the other sign): locate the zero exactly
+                            if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
                                 ts = tau * math.log(1.0 - ix / ax)
                                 if ts < hnew:
                                     hnew = ts
@@ -394,7 +397,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         pw = p * w * direction
                         pa = p * acc * direction
                         disc = pw * pw + 2.0 * pa * dist
-                        if disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
+                        reach = hnew * (abs(pw) + 0.5 * abs(pa) * hnew)
+                        if reach >= dist and disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
                             ts = 2.0 * dist / (pw + math.sqrt(disc))
                             if ts < hnew:
                                 hnew = ts

@@ -162,10 +162,14 @@ def test_batch_equals_single_closed_loop():
 
 
 def test_foc_has_less_torque_ripple_than_six_step_at_comparable_tracking(defaults):
-    """The paper's expectation, on a sinusoidal-EMF motor where FOC is the matched drive;
-    with the paper's trapezoidal EMF the comparison is the notebooks' finding."""
+    """The paper's expectation: with the same position gains both schemes track alike
+    (the speed limit sets the move time) and FOC distorts the torque less, on the paper's
+    trapezoidal-EMF motor and on a sinusoidal one, where FOC is the matched drive."""
     from bldc_course.params import MotorPars
 
+    six, foc = defaults["six-step"].objectives, defaults["foc"].objectives
+    assert abs(foc["iae"] - six["iae"]) < 0.05 * six["iae"]
+    assert foc["thd"] < six["thd"]
     m = MotorPars(emf_shape="sinusoidal")
     six = simulate("six-step", motor=m).objectives
     foc = simulate("foc", motor=m).objectives
