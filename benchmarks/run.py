@@ -125,9 +125,9 @@ def bench_closed_loop(results):
         g = np.repeat(np.atleast_2d(default_gains(scheme)["position"]), 10, axis=0)
         g = g * np.linspace(0.8, 1.2, 10)[:, None]
         t10 = median_time(lambda s=scheme, g=g: simulate(s, position_gains=g, trajectory=traj))
-        t1 = median_time(lambda s=scheme, g=g: [simulate(s, position_gains=r) for r in g[:1]])
+        t1 = median_time(lambda s=scheme, g=g: [simulate(s, position_gains=r) for r in g])
         results[f"closed loop {scheme}, batch 10, all cores"] = per_sim_second(t10, dur, 10)
-        results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = 10 * t1 / t10
+        results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = t1 / t10
 
 
 def main():

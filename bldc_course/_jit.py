@@ -55,7 +55,7 @@ def _decorate(fn, **kw):
 
 def jit(fn):
     """Compile ``fn`` in nopython mode, cached per kernel source version."""
-    return _decorate(fn, fastmath=False, error_model="numpy")
+    return _decorate(fn, fastmath={"arcp", "contract"}, error_model="numpy")
 
 
 def jit_inline(fn):

@@ -213,7 +213,7 @@ class SimCfg:
     """
 
     fidelity: str = "switching"
-    dt_max: float = 50e-6
+    dt_max: float = 25e-6
     t_res: float = 1e-9
 
     def __post_init__(self):

@@ -159,8 +159,9 @@ def test_average_disagrees_at_light_load():
 @pytest.mark.parametrize("duty, TL", [(0.6, 0.02), (0.15, 0.0)])
 def test_refining_the_integration_changes_little(duty, TL):
     kw = dict(duty=duty, duration=0.3, load_torque=TL)
-    a = run_open_loop("six-step", cfg=SimCfg(dt_max=25e-6), **kw).stats
-    b = run_open_loop("six-step", cfg=SimCfg(dt_max=25e-6 / 4), **kw).stats
+    h = SimCfg().dt_max
+    a = run_open_loop("six-step", cfg=SimCfg(dt_max=h), **kw).stats
+    b = run_open_loop("six-step", cfg=SimCfg(dt_max=h / 4), **kw).stats
     for key in ("speed_mean", "current_peak", "torque_ripple"):
         assert a[key] == pytest.approx(b[key], rel=5e-3), key
 
