@@ -211,16 +211,32 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
             0.0,
             0.0,
         )
-    i_d, i_q = park(ia, ib, ic, theta_e)
+    # one cos/sin pair serves Park at theta_e and inverse Park at theta_e + delta
+    co = math.cos(theta_e + math.pi)
+    si = math.sin(theta_e + math.pi)
+    al, be = clarke(ia, ib, ic)
+    i_d = co * al + si * be
+    i_q = -si * al + co * be
     vmax = c[C_V_MAX]
     vd, id_In = pi_step(id_I, 0.0, i_d, c[C_I_KP], c[C_I_KI], T, vmax)
     # q gets what the d axis leaves of the voltage circle
     vq_max = math.sqrt(max(vmax * vmax - vd * vd, 0.0))
     vq, iq_In = pi_step(iq_I, u_spd, i_q, c[C_I_KP], c[C_I_KI], T, vq_max)
-    th = theta_e
     if c[C_ANGLE_COMP] > 0.5:
-        th = theta_e + 1.5 * T * p * w
-    va, vb, vc = inv_park_abc(vd, vq, th)
+        dl = 1.5 * T * p * w
+        if abs(dl) < 0.2:  # series to 1e-10: the delay angle is a few degrees
+            d2 = dl * dl
+            cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
+            sd = dl * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
+        else:
+            cd = math.cos(dl)
+            sd = math.sin(dl)
+        co, si = co * cd - si * sd, si * cd + co * sd
+    a_ = co * vd - si * vq
+    b_ = si * vd + co * vq
+    va = a_
+    vb = -0.5 * a_ + _SQ3_2 * b_
+    vc = -0.5 * a_ - _SQ3_2 * b_
     return (pid_I, pid_D, y_prev, spd_I, id_In, iq_In, w_ref, u_spd, ref, vq), (va), vb, vc
 
 

@@ -199,12 +199,12 @@ def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
 
 
 @jit
-def svpwm_duties(va, vb, vc, Vdc, d):
-    """Leg duties (0..1) for phase-voltage references va, vb, vc (V), written into ``d``.
+def svpwm_duties(va, vb, vc, Vdc):
+    """Leg duties (0..1) for phase-voltage references va, vb, vc (V).
 
     Min-max zero-sequence injection (equivalent to space-vector PWM); beyond the linear
     range the references are scaled down together, keeping the voltage angle.
-    Returns the scale factor applied (1.0 in the linear range).
+    Returns ``(d_a, d_b, d_c)``.
     """
     vmax = max(va, max(vb, vc))
     vmin = min(va, min(vb, vc))
@@ -213,10 +213,10 @@ def svpwm_duties(va, vb, vc, Vdc, d):
     if spread > Vdc:
         scale = Vdc / spread
     v0 = -0.5 * (vmax + vmin)
-    d[0] = min(1.0, max(0.0, 0.5 + scale * (va + v0) / Vdc))
-    d[1] = min(1.0, max(0.0, 0.5 + scale * (vb + v0) / Vdc))
-    d[2] = min(1.0, max(0.0, 0.5 + scale * (vc + v0) / Vdc))
-    return scale
+    da = min(1.0, max(0.0, 0.5 + scale * (va + v0) / Vdc))
+    db = min(1.0, max(0.0, 0.5 + scale * (vb + v0) / Vdc))
+    dc = min(1.0, max(0.0, 0.5 + scale * (vc + v0) / Vdc))
+    return da, db, dc
 
 
 def svpwm(v_alpha, v_beta, Vdc):
@@ -242,5 +242,5 @@ def svpwm(v_alpha, v_beta, Vdc):
     out = np.empty(np.broadcast(a, b).shape + (3,))
     flat = out.reshape(-1, 3)
     for k, (x, y, z) in enumerate(zip(a.ravel(), b.ravel(), c.ravel(), strict=True)):
-        svpwm_duties(float(x), float(y), float(z), float(Vdc), flat[k])
+        flat[k] = svpwm_duties(float(x), float(y), float(z), float(Vdc))
     return out

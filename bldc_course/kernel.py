@@ -274,7 +274,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     sub_phase[nsub] = PH_OFF
                     nsub += 1
         else:
-            svpwm_duties(cmd[0], cmd[1], cmd[2], Vdc, duties)
+            da, db, dc = svpwm_duties(cmd[0], cmd[1], cmd[2], Vdc)
+            duties[0] = da
+            duties[1] = db
+            duties[2] = dc
             if fid == 1:
                 sub_end[0] = T
                 for j in range(3):
@@ -290,7 +293,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 for j in range(1, m_win):
                     edges[7 + j] = j * t_win
                 ne = 7 + m_win
-                edges[:ne].sort()
+                for a_ in range(1, ne):  # insertion sort: a handful of edges
+                    x_ = edges[a_]
+                    b_ = a_ - 1
+                    while b_ >= 0 and edges[b_] > x_:
+                        edges[b_ + 1] = edges[b_]
+                        b_ -= 1
+                    edges[b_ + 1] = x_
                 for j in range(ne - 1):
                     if edges[j + 1] - edges[j] <= tres:
                         continue
@@ -314,6 +323,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         win = -1
         pfa = pfb = pfc = 0.0
         pwm_ = 0.0
+        hE = 0.0
         for j in range(nsub):
             t_end = k * T + sub_end[j]
             phase = sub_phase[j]
@@ -353,66 +363,96 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 e2 = 0.0
                 n0 = n1 = n2 = d0 = d1 = d2 = 0
                 v0 = v1 = v2 = u0 = u1 = u2 = vn = 0.0
-                for _pass in range(2):
-                    if freeze_win:
-                        wm = pwm_
-                        fa = pfa
-                        fb = pfb
-                        fc = pfc
-                    else:
-                        wm = w + 0.5 * h * acc
-                        fa, fb, fc = emf_shape(th + p * h * (0.5 * w + 0.125 * h * acc), shape)
+                if freeze_win:
+                    # FOC: every leg driven, no events; one freeze per window
+                    h = rem
+                    wm = pwm_
+                    fa = pfa
+                    fb = pfb
+                    fc = pfc
                     e0 = ke * wm * fa
                     e1 = ke * wm * fb
                     e2 = ke * wm * fc
-                    n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
-                        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
-                    )
-                    # events located with this freeze; on the second pass (after a cut) an event of
-                    # the first pass stays the cause of the cut unless an earlier one appears
-                    hnew = h
-                    Eh = math.exp(-h * lam)
-                    for xx in range(3):
-                        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
-                        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
-                        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
-                        if dx != 0 and ix != 0.0:
-                            ax = ux / R
-                            # a diode current heading through zero within h (its value at
-                            # h has the other sign): locate the zero exactly
-                            if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
-                                ts = tau * math.log(1.0 - ix / ax)
+                    n0 = n1 = n2 = 1
+                    v0 = cv0
+                    v1 = cv1
+                    v2 = cv2
+                    vn = (v0 + v1 + v2 - e0 - e1 - e2) / 3.0
+                    u0 = v0 - vn - e0
+                    u1 = v1 - vn - e1
+                    u2 = v2 - vn - e2
+                    Eh = -1.0
+                else:
+                    for _pass in range(2):
+                        if freeze_win:
+                            wm = pwm_
+                            fa = pfa
+                            fb = pfb
+                            fc = pfc
+                        else:
+                            wm = w + 0.5 * h * acc
+                            fa, fb, fc = emf_shape(th + p * h * (0.5 * w + 0.125 * h * acc), shape)
+                        e0 = ke * wm * fa
+                        e1 = ke * wm * fb
+                        e2 = ke * wm * fc
+                        n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
+                            c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
+                        )
+                        # events located with this freeze; on the second pass (after a cut)
+                        # an event of the first pass stays the cause of the cut unless an
+                        # earlier one appears
+                        hnew = h
+                        Eh = -1.0
+                        if d0 != 0 or d1 != 0 or d2 != 0:
+                            Eh = math.exp(-h * lam)
+                            hE = h
+                        for xx in range(3):
+                            dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
+                            ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
+                            ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
+                            if dx != 0 and ix != 0.0:
+                                ax = ux / R
+                                # a diode current heading through zero within h (its value at
+                                # h has the other sign): locate the zero exactly
+                                if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
+                                    ts = tau * math.log(1.0 - ix / ax)
+                                    if ts < hnew:
+                                        hnew = ts
+                                        ev = 1
+                                        evx = xx
+                        if hall_events and direction != 0.0 and not locked:
+                            m0 = math.floor(
+                                (th - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction
+                            )
+                            if direction > 0.0:
+                                thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
+                                dist = thb - th
+                            else:
+                                thb = math.pi / 6.0 + m0 * math.pi / 3.0
+                                dist = th - thb
+                            pw = p * w * direction
+                            pa = p * acc * direction
+                            disc = pw * pw + 2.0 * pa * dist
+                            reach = hnew * (abs(pw) + 0.5 * abs(pa) * hnew)
+                            if reach >= dist and disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
+                                ts = 2.0 * dist / (pw + math.sqrt(disc))
                                 if ts < hnew:
                                     hnew = ts
-                                    ev = 1
-                                    evx = xx
-                    if hall_events and direction != 0.0 and not locked:
-                        m0 = math.floor((th - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction)
-                        if direction > 0.0:
-                            thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
-                            dist = thb - th
-                        else:
-                            thb = math.pi / 6.0 + m0 * math.pi / 3.0
-                            dist = th - thb
-                        pw = p * w * direction
-                        pa = p * acc * direction
-                        disc = pw * pw + 2.0 * pa * dist
-                        reach = hnew * (abs(pw) + 0.5 * abs(pa) * hnew)
-                        if reach >= dist and disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
-                            ts = 2.0 * dist / (pw + math.sqrt(disc))
-                            if ts < hnew:
-                                hnew = ts
-                                ev = 2
-                                evx = -1
-                    if hnew >= 0.5 * h or _pass == 1:
+                                    ev = 2
+                                    evx = -1
+                        if hnew >= 0.5 * h or _pass == 1:
+                            h = hnew
+                            break
                         h = hnew
-                        break
-                    h = hnew
                 if h < tres:
                     h = tres
                 # ---- advance in closed form over [0, h] ----
-                oneE = -math.expm1(-h * lam)
-                E = 1.0 - oneE
+                if Eh >= 0.0 and h == hE and h * lam > 1e-3:
+                    E = Eh
+                    oneE = 1.0 - Eh
+                else:
+                    oneE = -math.expm1(-h * lam)
+                    E = 1.0 - oneE
                 oneE2 = oneE * (1.0 + E)
                 a0 = u0 / R
                 a1 = u1 / R
