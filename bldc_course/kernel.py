@@ -83,6 +83,23 @@ def _mech(w0, s, beta, lam, A0, C0, el):
 
 
 @jit
+def _hall_time(dist, pw, pa):
+    """Time (s) to turn ``dist`` (rad) at speed ``pw`` and acceleration ``pa`` (electrical),
+    the smallest positive root of pw s + pa s^2 / 2 = dist; inf when it is never reached.
+
+    A function of its own, called only when a boundary is within reach: inlined, the
+    compiler evaluated its square root and division on every interval.
+    """
+    disc = pw * pw + 2.0 * pa * dist
+    if disc < 0.0:
+        return math.inf
+    den = pw + math.sqrt(disc)
+    if den <= 0.0:
+        return math.inf
+    return 2.0 * dist / den
+
+
+@jit
 def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, p, cs):
     """Write output sample n (instantaneous values, bin means over the last dt_out).
 
@@ -432,10 +449,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                                 dist = th - thb
                             pw = p * w * direction
                             pa = p * acc * direction
-                            disc = pw * pw + 2.0 * pa * dist
                             reach = hnew * (abs(pw) + 0.5 * abs(pa) * hnew)
-                            if reach >= dist and disc >= 0.0 and pw + math.sqrt(disc) > 0.0:
-                                ts = 2.0 * dist / (pw + math.sqrt(disc))
+                            if reach >= dist:
+                                ts = _hall_time(dist, pw, pa)
                                 if ts < hnew:
                                     hnew = ts
                                     ev = 2

@@ -37,6 +37,41 @@ SCHEMES = {"six-step": K.SCHEME_SIX_STEP, "foc": K.SCHEME_FOC}
 FIDELITIES = {"switching": 0, "average": 1}
 
 
+class Series(dict):
+    """Time series by name; the d/q currents and the Hall sector are derived on demand.
+
+    ``id``, ``iq`` (A): amplitude-invariant Clarke and Park of the sampled phase currents
+    on the d axis ``theta_e + pi``; ``sector`` (0..5): the Hall sector of ``theta_e``.
+    """
+
+    DERIVED = ("id", "iq", "sector")
+
+    def __init__(self, data, pole_pairs):
+        super().__init__(data)
+        self.pole_pairs = pole_pairs
+
+    def __missing__(self, key):
+        if key not in self.DERIVED:
+            raise KeyError(key)
+        th_e = self["theta_m"] * self.pole_pairs
+        if key == "sector":
+            self[key] = np.floor((th_e - np.pi / 6) / (np.pi / 3)) % 6
+            return self[key]
+        alpha = (2 * self["ia"] - self["ib"] - self["ic"]) / 3
+        beta = (self["ib"] - self["ic"]) / np.sqrt(3)
+        c, s_ = np.cos(th_e + np.pi), np.sin(th_e + np.pi)
+        self["id"] = c * alpha + s_ * beta
+        self["iq"] = -s_ * alpha + c * beta
+        return self[key]
+
+    def __contains__(self, key):
+        return key in self.DERIVED or super().__contains__(key)
+
+    def row(self, k):
+        """The series of candidate k (1-D arrays)."""
+        return Series({n: v[k] for n, v in self.items()}, self.pole_pairs)
+
+
 @dataclass
 class Result:
     """Time series and figures of one simulation (a batch of candidates).
@@ -95,7 +130,7 @@ class Result:
         raise AttributeError(name)
 
     def __dir__(self):
-        return list(super().__dir__()) + list(self.series)
+        return list(super().__dir__()) + list(self.series) + list(Series.DERIVED)
 
     def summary(self, k: int = 0) -> dict:
         """The scalar figures of candidate k as a plain dict (SI units)."""
@@ -187,7 +222,7 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     """Call the compiled kernel; returns (out, energy, stats) arrays, batch-shaped."""
     gains = np.ascontiguousarray(np.atleast_2d(np.asarray(gains, dtype=float)))
     nc = gains.shape[0]
-    out = np.zeros((nc, n_out, K.N_CH))
+    out = np.empty((nc, n_out, K.N_CH))  # the kernel writes every sample
     en = np.zeros((nc, K.N_E))
     st = np.zeros((nc, K.N_S))
     if nc == 1:
@@ -201,18 +236,13 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     """Package kernel arrays as a :class:`Result`."""
     dt_out = P[K.P_DTOUT]
     t = np.arange(n_out) * dt_out
-    series = {name: out[:, :, k] for k, name in enumerate(K.CHANNELS)}
+    series = Series(
+        {name: out[:, :, k] for k, name in enumerate(K.CHANNELS) if name not in Series.DERIVED},
+        pole_pairs=int(P[K.P_P]),
+    )
     # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque is
     # ~0 (differences of ~1e-20): no bin has a negative variance
     series["torque_sq_mean"] = np.maximum(series["torque_sq_mean"], series["torque_mean"] ** 2)
-    # d/q currents and Hall sector from the sampled phase currents and angle
-    th_e = series["theta_m"] * P[K.P_P]
-    alpha = (2 * series["ia"] - series["ib"] - series["ic"]) / 3
-    beta = (series["ib"] - series["ic"]) / np.sqrt(3)
-    c, s_ = np.cos(th_e + np.pi), np.sin(th_e + np.pi)
-    series["id"] = c * alpha + s_ * beta
-    series["iq"] = -s_ * alpha + c * beta
-    series["sector"] = np.floor((th_e - np.pi / 6) / (np.pi / 3)) % 6
     energy = {
         "dc": en[:, K.E_DC],
         "copper": en[:, K.E_CU],
@@ -240,7 +270,7 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
         "n_intervals": st[:, K.S_NINT],
     }
     if single:
-        series = {k: v[0] for k, v in series.items()}
+        series = series.row(0)
         energy = {k: v[0] for k, v in energy.items()}
         stats = {k: v[0] for k, v in stats.items()}
     return Result(
@@ -755,7 +785,7 @@ def simulate(
 
 def _squeeze(res: Result) -> Result:
     """The single-candidate view of a batch-of-one result."""
-    res.series = {k: v[0] for k, v in res.series.items()}
+    res.series = res.series.row(0)
     res.energy = {k: v[0] for k, v in res.energy.items()}
     res.stats = {k: v[0] for k, v in res.stats.items()}
     res.objectives = {k: v[0] for k, v in res.objectives.items()}
