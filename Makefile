@@ -41,7 +41,7 @@ test: lint
 	$(PY) -m pytest tests
 
 bench: $(STAMP)
-	$(PY) benchmarks/run.py
+	$(PY) benchmarks/run.py --readme
 
 clean:
 	rm -rf build .pytest_cache .ruff_cache notebooks/*.ipynb

@@ -130,12 +130,55 @@ def bench_closed_loop(results):
         results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = t1 / t10
 
 
+TARGETS = {
+    "six-step switching, 1 cand, 1 core": "<= 3",
+    "six-step average, 1 cand, 1 core": "<= 1",
+    "six-step switching, batch 10, all cores": "<= 1.5",
+    "import + first simulation, warm cache (s)": "< 2 s",
+    "closed loop six-step switching, 1 cand, 1 core": "<= 3",
+    "closed loop foc switching, 1 cand, 1 core": "<= 6",
+    "closed loop six-step, batch speed-up vs 10 single calls": ">= 1.7",
+    "closed loop foc, batch speed-up vs 10 single calls": ">= 1.7",
+    "NSGA-II six-step + FOC, pop 10, 30 gen (s)": "< 20 s",
+}
+
+
+def bench_tuning(results):
+    """Both schemes at the paper's settings: pop 10, 30 generations, default trajectory."""
+    from bldc_course.simulate import default_position_bounds
+    from bldc_course.tuning import make_evaluator, tune
+
+    t0 = time.perf_counter()
+    for scheme in ("six-step", "foc"):
+        tune(make_evaluator(scheme), default_position_bounds(scheme), pop_size=10, n_gen=30,
+             seed=0, progress=False)  # fmt: skip
+    results["NSGA-II six-step + FOC, pop 10, 30 gen (s)"] = time.perf_counter() - t0
+
+
+def write_readme(results, path="README.md"):
+    """Replace the table between the bench markers of the README with these figures."""
+    rows = ["| job | figure | target |", "|---|---|---|"]
+    for k, v in results.items():
+        unit = "" if ("(s)" in k or "speed-up" in k) else " ms/s"
+        rows.append(f"| {k} | {v:.3g}{unit} | {TARGETS.get(k, '')} |")
+    stamp = time.strftime("%Y-%m-%d")
+    text = open(path).read()
+    a = text.index("<!-- bench -->") + len("<!-- bench -->")
+    b = text.index("<!-- /bench -->")
+    table = (
+        f"\n_Measured {stamp}, `make bench` (ms/s = ms of wall time per simulated second "
+        "per candidate)._\n\n" + "\n".join(rows) + "\n"
+    )
+    open(path, "w").write(text[:a] + table + text[b:])
+
+
 def main():
     results = {}
     bench_open_loop(results)
     bench_reference_tools(results)
     bench_startup(results)
     bench_closed_loop(results)
+    bench_tuning(results)
     ref = results["six-step average, 1 cand, 1 core"]
     print(f"{'job':62s} {'ms per simulated s':>20s}")
     for k, v in results.items():
@@ -143,9 +186,12 @@ def main():
             print(f"{k:62s} {v:20.3g}")
         else:
             print(f"{k:62s} {v:20.3g}   ({v / ref:6.1f} x our average model)")
-    if len(sys.argv) > 1:
-        with open(sys.argv[1], "w") as f:
-            json.dump(results, f, indent=1)
+    if "--readme" in sys.argv:
+        write_readme(results)
+    for arg in sys.argv[1:]:
+        if arg.endswith(".json"):
+            with open(arg, "w") as f:
+                json.dump(results, f, indent=1)
 
 
 if __name__ == "__main__":

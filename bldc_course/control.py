@@ -111,8 +111,27 @@ _SQ3_2 = 0.5 * math.sqrt(3.0)
 def pid_step(I, D, y_prev, r, y, kp, ki, kd, Tf, Ts, umax):
     """One step of the position PID (law in the module docstring).
 
-    Returns ``(u, I, D)``: output (rad/s for the position loop), new integrator and new
-    filtered derivative.  ``Tf`` (s) may be 0 (unfiltered derivative).
+    Parameters
+    ----------
+    I, D : float
+        Integrator and filtered-derivative states (output units, rad/s here).
+    y_prev : float
+        Previous measurement (rad).
+    r, y : float
+        Reference and measurement (rad).
+    kp, ki, kd : float
+        Gains (1/s, 1/s^2, -).
+    Tf : float
+        Derivative filter time constant (s); 0 for an unfiltered derivative.
+    Ts : float
+        Sample time (s).
+    umax : float
+        Output limit (rad/s), symmetric.
+
+    Returns
+    -------
+    tuple
+        ``(u, I, D)``: output, new integrator, new filtered derivative.
     """
     e = r - y
     D = (Tf * D - kd * (y - y_prev)) / (Tf + Ts)
@@ -128,7 +147,23 @@ def pid_step(I, D, y_prev, r, y, kp, ki, kd, Tf, Ts, umax):
 def pi_step(I, r, y, kp, ki, Ts, umax):
     """One step of a PI with clamping anti-windup (law in the module docstring).
 
-    Returns ``(u, I)``.
+    Parameters
+    ----------
+    I : float
+        Integrator state (output units).
+    r, y : float
+        Reference and measurement.
+    kp, ki : float
+        Gains (output per input unit, and per input unit and second).
+    Ts : float
+        Sample time (s).
+    umax : float
+        Output limit, symmetric.
+
+    Returns
+    -------
+    tuple
+        ``(u, I)``: output and new integrator.
     """
     e = r - y
     In = I + ki * Ts * e
@@ -141,13 +176,16 @@ def pi_step(I, r, y, kp, ki, Ts, umax):
 
 @jit
 def clarke(ia, ib, ic):
-    """Amplitude-invariant Clarke transform: (alpha, beta)."""
+    """Amplitude-invariant Clarke transform of ia, ib, ic: (alpha, beta), same unit."""
     return (2.0 * ia - ib - ic) / 3.0, (ib - ic) / math.sqrt(3.0)
 
 
 @jit
 def park(ia, ib, ic, theta_e):
-    """Amplitude-invariant Clarke then Park on the d-axis angle theta_e + pi: (d, q)."""
+    """Clarke of ia, ib, ic, then Park on the d axis at electrical angle theta_e + pi (rad).
+
+    Returns (d, q) in the unit of the phase quantities.
+    """
     al, be = clarke(ia, ib, ic)
     c = math.cos(theta_e + math.pi)
     s = math.sin(theta_e + math.pi)
@@ -156,7 +194,10 @@ def park(ia, ib, ic, theta_e):
 
 @jit
 def inv_park_abc(vd, vq, theta_e):
-    """Inverse Park (d axis at theta_e + pi) and inverse Clarke: (va, vb, vc)."""
+    """Inverse Park of (vd, vq) with the d axis at theta_e + pi (rad), then inverse Clarke.
+
+    Returns the phase quantities (va, vb, vc) in the unit of vd, vq.
+    """
     c = math.cos(theta_e + math.pi)
     s = math.sin(theta_e + math.pi)
     al = c * vd - s * vq
@@ -242,7 +283,26 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
 
 # ---- plain-Python references of the laws, for tests and the lecture ------------------------
 def pid_reference(r, y, kp, ki, kd, Tf, Ts, umax):
-    """The position PID law run over arrays r, y (rad) in plain numpy; returns u (rad/s)."""
+    """The position PID law over arrays in plain Python, for tests and the lecture.
+
+    Parameters
+    ----------
+    r, y : array_like
+        Reference and measurement samples (rad).
+    kp, ki, kd : float
+        Gains (1/s, 1/s^2, -).
+    Tf : float
+        Derivative filter time constant (s).
+    Ts : float
+        Sample time (s).
+    umax : float
+        Output limit (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The output u (rad/s) at every sample.
+    """
     r = np.asarray(r, float)
     y = np.asarray(y, float)
     u = np.zeros_like(y)
@@ -261,5 +321,6 @@ def pid_reference(r, y, kp, ki, kd, Tf, Ts, umax):
 
 
 def pi_reference(r, y, kp, ki, Ts, umax):
-    """The PI law over arrays in plain numpy; returns u."""
+    """The PI law over arrays in plain Python: r, y samples, gains kp, ki, sample time Ts
+    (s), output limit umax; returns u at every sample."""
     return pid_reference(r, y, kp, ki, 0.0, 0.0, Ts, umax)

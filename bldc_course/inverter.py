@@ -41,9 +41,10 @@ PH_ON, PH_OFF, PH_AVG = 1, 0, 2
 
 @jit
 def six_step_legs(sector, duty, phase, Vdc):
-    """Leg commands of six-step H-PWM/L-ON in Hall ``sector`` for signed ``duty``.
+    """Leg commands of six-step H-PWM/L-ON in Hall ``sector`` (0..5) for signed ``duty``.
 
-    ``phase`` is ``PH_ON`` / ``PH_OFF`` (switching) or ``PH_AVG`` (average fidelity).
+    ``phase`` is ``PH_ON`` / ``PH_OFF`` (switching) or ``PH_AVG`` (average fidelity);
+    ``Vdc`` the DC-link voltage (V).
     Returns ``(c_a, c_b, c_c, v_a, v_b, v_c)``: 1 for a driven leg (0 both switches off)
     and the driven legs' voltages (V).
     """
@@ -200,7 +201,7 @@ def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
 
 @jit
 def svpwm_duties(va, vb, vc, Vdc):
-    """Leg duties (0..1) for phase-voltage references va, vb, vc (V).
+    """Leg duties (0..1) for phase-voltage references va, vb, vc (V) from a DC link Vdc (V).
 
     Min-max zero-sequence injection (equivalent to space-vector PWM); beyond the linear
     range the references are scaled down together, keeping the voltage angle.

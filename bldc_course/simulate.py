@@ -526,7 +526,15 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
 
 
 def default_trajectory(seed: int = 0, duration: float | None = None):
-    """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults."""
+    """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the random targets.
+    duration : float, optional
+        Length (s); default that of ``random_trajectory`` (0.6 s).
+    """
     from .trajectory import random_trajectory
 
     if duration is None:
@@ -535,7 +543,20 @@ def default_trajectory(seed: int = 0, duration: float | None = None):
 
 
 def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
-    """NSGA-II search box for [kp, ki, kd] from the linear analysis (``linear``)."""
+    """NSGA-II search box for [kp, ki, kd] from the linear analysis.
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    motor, drive : MotorPars, DrivePars, optional
+        Default the paper's motor at 12 V.
+
+    Returns
+    -------
+    bldc_course.linear.PositionBounds
+        With the reasoning in its docstring; ``.as_arrays()`` gives (xl, xu).
+    """
     from . import linear
 
     b = linear.position_pid_bounds(motor, drive, scheme=scheme)
