@@ -519,12 +519,22 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     wis = 0.0
                     if not locked:
                         wsmp, wis = _mech(w, s, beta, lam, A0, C0, Es)
-                    _record(
-                        out, nout, a0 + b0 * Es, a1 + b1 * Es, a2 + b2 * Es, wsmp, th + p * wis,
-                        ti + dT * Es, binacc[0], binacc[1], dtout,
-                        v0 if n0 == 1 else e0 + vn, v1 if n1 == 1 else e1 + vn,
-                        v2 if n2 == 1 else e2 + vn, p, cs,
-                    )  # fmt: skip
+                    # the sample (as _record, written out: no call on the hot path)
+                    out[nout, CH_IA] = a0 + b0 * Es
+                    out[nout, CH_IB] = a1 + b1 * Es
+                    out[nout, CH_IC] = a2 + b2 * Es
+                    out[nout, CH_W] = wsmp
+                    out[nout, CH_TH] = (th + p * wis) / p
+                    out[nout, CH_TE] = ti + dT * Es
+                    out[nout, CH_TEM] = binacc[0] / dtout
+                    out[nout, CH_TE2] = binacc[1] / dtout
+                    out[nout, CH_VA] = v0 if n0 == 1 else e0 + vn
+                    out[nout, CH_VB] = v1 if n1 == 1 else e1 + vn
+                    out[nout, CH_VC] = v2 if n2 == 1 else e2 + vn
+                    out[nout, CH_REF] = cs[8]
+                    out[nout, CH_WREF] = cs[6]
+                    out[nout, CH_CMD] = cs[9]
+                    out[nout, CH_IQREF] = cs[7]
                     binacc[0] = 0.0
                     binacc[1] = 0.0
                     s_prev = s
