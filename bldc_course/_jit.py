@@ -54,8 +54,13 @@ def _decorate(fn, **kw):
 
 
 def jit(fn):
-    """Compile ``fn`` in nopython mode, cached per kernel source version."""
-    return _decorate(fn, fastmath={"arcp", "contract"}, error_model="numpy")
+    """Compile ``fn`` in nopython mode, cached per kernel source version.
+
+    No fast-math: reciprocal or FMA contraction would let the single and the batched
+    compilation round differently, and a batch must equal its rows simulated alone to
+    the bit.
+    """
+    return _decorate(fn, fastmath=False, error_model="numpy")
 
 
 def jit_inline(fn):

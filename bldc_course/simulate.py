@@ -225,10 +225,9 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     out = np.empty((nc, n_out, K.N_CH))  # the kernel writes every sample
     en = np.zeros((nc, K.N_E))
     st = np.zeros((nc, K.N_S))
-    if nc == 1:
-        K.run_one(P, cpar, gains[0], TL, ref, out[0], en[0], st[0])
-    else:
-        K.run_batch(P, cpar, gains, TL, ref, out, en, st)
+    # one compiled path for every batch size, so a row of a batch equals the same gains
+    # simulated alone to the bit
+    K.run_batch(P, cpar, gains, TL, ref, out, en, st)
     return out, en, st
 
 
