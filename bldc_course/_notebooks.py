@@ -27,7 +27,7 @@ def notebook_sources(folder: Path = NOTEBOOK_DIR) -> list[Path]:
     return sorted(folder.glob("[0-9][0-9]_*.py"))
 
 
-def execute(source: Path, quick: bool = True, timeout: int = 900):
+def execute(source: Path, quick: bool = True, timeout: int = 300):
     """Execute one notebook source in a fresh kernel; returns the executed notebook.
 
     Raises ``nbclient.exceptions.CellExecutionError`` (with the failing cell and its

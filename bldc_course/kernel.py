@@ -239,9 +239,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     thm = th / p
     if q_enc > 0.0:
         thm = math.floor(thm / q_enc + 0.5) * q_enc
-    cs, cmd[0], cmd[1], cmd[2] = ctl.step(
-        cs, c, scheme, T, p, g0, g1, g2, 0.0, 0.0, 0.0, w, th, thm, ref[0], 0
-    )
+    if c[ctl.C_MODE] < 0.5:
+        # open loop: the fixed command applies from the first period
+        cs, cmd[0], cmd[1], cmd[2] = ctl.step(
+            cs, c, scheme, T, p, g0, g1, g2, 0.0, 0.0, 0.0, w, th, thm, ref[0], 0
+        )
+    # closed loop: nothing has been computed before the first sample, the command of
+    # period 0 is zero
     _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
     nout = 1
     c0 = 1
@@ -252,7 +256,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     cv2 = 0.0
     for k in range(nper):
         t = k * T
-        # sample at the start of period k, compute the command for period k + 1
+        # sample the plant and the reference at the start of period k; the command
+        # computed from them is applied in period k + 1
         if k + 1 < nper:
             thm = th / p
             if q_enc > 0.0:
@@ -270,7 +275,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     w_meas = edge_dir * (math.pi / 3.0) / p / dt_e
             thq_prev = thm
             cs, cmd_next[0], cmd_next[1], cmd_next[2] = ctl.step(
-                cs, c, scheme, T, p, g0, g1, g2, i0, i1, i2, w_meas, th, thm, ref[k + 1], k + 1
+                cs, c, scheme, T, p, g0, g1, g2, i0, i1, i2, w_meas, th, thm, ref[k], k
             )
         nsub = 0
         duty = 0.0

@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 __all__ = [
+    "move_metrics",
     "F_CUT_DEFAULT",
     "PENALTY_IAE",
     "PENALTY_THD",
@@ -504,3 +505,43 @@ def ripple_ratio(torque_mean, torque_sq_mean):
     if out.ndim == 0:
         return float(out)
     return out
+
+
+def move_metrics(t, theta, trajectory, tol=0.02):
+    """Per move of a move-and-hold reference (after the first): settling, overshoot, error.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times (s).
+    theta : array_like
+        Measured mechanical position at ``t`` (rad), one candidate.
+    trajectory : bldc_course.trajectory.Trajectory
+        The reference (its move times and targets).
+    tol : float
+        Settling band as a fraction of the move (-), at least 1 mrad.
+
+    Returns
+    -------
+    numpy.ndarray
+        One row per move: settling time (s, NaN if it never settles), overshoot (%),
+        absolute error at the end of the hold (rad).
+    """
+    t = np.asarray(t, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    traj = trajectory
+    ends = list(traj.times[1:]) + [traj.duration + 1.0]
+    out = []
+    for i in range(1, traj.n_moves):
+        seg = (t >= traj.times[i]) & (t < ends[i])
+        d = traj.targets[i] - traj.targets[i - 1]
+        e = traj.targets[i] - th[seg]
+        outside = np.flatnonzero(np.abs(e) > max(tol * abs(d), 1e-3))
+        settle = (
+            math.nan
+            if outside.size == 0 or outside[-1] + 1 >= e.size
+            else (t[seg][outside[-1] + 1] - traj.times[i])
+        )
+        over = 100 * max(0.0, float(np.max(-np.sign(d) * e))) / abs(d)
+        out.append((settle, over, abs(e[-1])))
+    return np.array(out)

@@ -519,6 +519,8 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
             if saved:
                 out.update({k: saved[k] for k in ("speed", "position") if k in saved})
                 out["source"] = f"{DEFAULTS_FILE.name} ({saved.get('source', 'saved')})"
+                # the derivative filter follows the speed loop actually in use
+                out["Tf"] = _linear().default_filter_tc(speed_pi_in_use(scheme, out["speed"]))
         _DESIGN_CACHE[key] = out
     d = _DESIGN_CACHE[key]
     return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
@@ -541,8 +543,37 @@ def default_trajectory(seed: int = 0, duration: float | None = None):
     return random_trajectory(duration=duration, seed=seed)
 
 
+def _linear():
+    from . import linear
+
+    return linear
+
+
+def speed_pi_in_use(scheme, gains, motor=None, drive=None):
+    """The :class:`~bldc_course.linear.SpeedPI` record of given speed-PI gains.
+
+    The linear design with ``gains`` in place of its own and the margins and bandwidth
+    recomputed on the same sampled loop (:class:`bldc_course.stage1.SpeedLoopModel`).
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    gains : sequence of float
+        ``[kp, ki]`` (six-step: duty s/rad, duty/rad; FOC: A s/rad, A/rad).
+    motor, drive : MotorPars, DrivePars, optional
+        Default the paper's motor at 12 V.
+    """
+    from .stage1 import SpeedLoopModel
+
+    key = ("model", scheme, motor, drive)
+    if key not in _DESIGN_CACHE:
+        _DESIGN_CACHE[key] = SpeedLoopModel(scheme, motor, drive)
+    return _DESIGN_CACHE[key].speed_pi(float(gains[0]), float(gains[1]))
+
+
 def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
-    """NSGA-II search box for [kp, ki, kd] from the linear analysis.
+    """NSGA-II search box for [kp, ki, kd] from the linear analysis of the speed loop in use.
 
     Parameters
     ----------
@@ -556,10 +587,9 @@ def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
     bldc_course.linear.PositionBounds
         With the reasoning in its docstring; ``.as_arrays()`` gives (xl, xu).
     """
-    from . import linear
-
-    b = linear.position_pid_bounds(motor, drive, scheme=scheme)
-    return b
+    d = default_gains(scheme, motor, drive)
+    sp = speed_pi_in_use(scheme, d["speed"], motor, drive)
+    return _linear().position_pid_bounds(motor, drive, scheme=scheme, Tf=d["Tf"], speed_pi=sp)
 
 
 def _gain_rows(name, gains, n):

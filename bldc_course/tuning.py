@@ -57,6 +57,7 @@ except ImportError:  # pragma: no cover - exercised only without pymoo
     _PymooProblem = object
 
 __all__ = [
+    "tune_or_load",
     "VARIABLES",
     "VARIABLE_UNITS",
     "OBJECTIVES",
@@ -1265,3 +1266,71 @@ def load_run(folder):
         versions=meta.get("versions", {}),
         date=meta.get("date", ""),
     )
+
+
+def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix="",
+                 **simulate_kwargs):  # fmt: skip
+    """Tune (and save) or load a saved run with the same settings; never overwrite one.
+
+    A saved run under ``results/<prefix><name>`` (or a ``-vN`` sibling) is loaded when its
+    population, generations, seed, evaluator and bounds match and its two boundary
+    solutions still simulate to the saved objectives (the model has not changed since);
+    otherwise the run is made and saved to the first free folder name.
+
+    Parameters
+    ----------
+    name : str
+        Folder name of the run under ``results``.
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    results : pathlib.Path
+        Folder that holds the saved runs.
+    pop_size, n_gen, seed : int
+        NSGA-II settings (see :func:`tune`).
+    prefix : str
+        Prefix of the folder name (the notebooks use ``"quick-"`` under test).
+    **simulate_kwargs
+        Passed to :func:`make_evaluator` (motor, trajectory, ...).
+
+    Returns
+    -------
+    tuple
+        The :class:`TuningRun` and a dict: ``folder``, ``seconds`` (wall time of the
+        tuning as measured when it ran, s) and ``loaded`` (bool).
+    """
+    import json
+    import os
+    import time
+    from pathlib import Path
+
+    from .simulate import default_position_bounds
+
+    results = Path(results)
+    evaluator = make_evaluator(scheme, **simulate_kwargs)
+    box = default_position_bounds(scheme, simulate_kwargs.get("motor"))
+    want = (pop_size, n_gen, seed, evaluator.description)
+    base = results / (prefix + name)
+    for folder in [base] + sorted(results.glob(base.name + "-v*")):
+        if not (folder / "settings.json").is_file():
+            continue
+        run = load_run(folder)
+        s = run.settings
+        same = (s.get("pop_size"), s.get("n_gen"), run.seed, s.get("evaluator")) == want
+        if not same or not np.allclose(np.array(run.bounds), np.array(box.as_arrays())):
+            continue
+        ends = [0, len(run.X) - 1]  # is the saved front still this model's front?
+        f1, f2, _ = evaluator(run.X[ends])  # (a batch, as in the tuning: same kernel path)
+        if np.allclose(np.column_stack([f1, f2]), run.F[ends], rtol=1e-7, atol=0.0):
+            timing = folder / "timing.json"
+            sec = json.loads(timing.read_text())["seconds"] if timing.is_file() else None
+            return run, {"folder": folder, "seconds": sec, "loaded": True}
+    evaluator(np.vstack(box.as_arrays()).mean(axis=0, keepdims=True).repeat(2, axis=0))
+    t0 = time.perf_counter()  # timed after that warm-up (compilation, caches)
+    run = tune(evaluator, box, pop_size=pop_size, n_gen=n_gen, seed=seed, progress=False)
+    sec = time.perf_counter() - t0
+    folder, k = base, 2
+    while folder.exists():  # a different or stale run lives there: keep it, use a new name
+        folder, k = base.with_name(f"{base.name}-v{k}"), k + 1
+    save_run(run, folder)  # overwrite=False: refuses an existing folder
+    (folder / "timing.json").write_text(json.dumps({"seconds": sec, "cpu_count": os.cpu_count()}))
+    return run, {"folder": folder, "seconds": sec, "loaded": False}
