@@ -28,7 +28,7 @@ import numpy as np
 
 from bldc_course.simulate import run_open_loop
 
-REPEATS = int(os.environ.get("BENCH_REPEATS", "7"))
+REPEATS = int(os.environ.get("BENCH_REPEATS", "15"))
 OPEN = dict(duty=0.6, load_torque=0.02, dt_out=1e-4)
 
 
@@ -116,7 +116,7 @@ def bench_closed_loop(results):
     dur = traj.duration
     numba.set_num_threads(1)
     for scheme in ("six-step", "foc"):
-        t = median_time(lambda s=scheme: simulate(s, trajectory=traj), repeats=5)
+        t = median_time(lambda s=scheme: simulate(s, trajectory=traj), repeats=REPEATS)
         results[f"closed loop {scheme} switching, 1 cand, 1 core"] = per_sim_second(t, dur)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for scheme in ("six-step", "foc"):
