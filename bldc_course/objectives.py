@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 __all__ = [
+    "torque_band_energies",
     "move_metrics",
     "F_CUT_DEFAULT",
     "PENALTY_IAE",
@@ -545,3 +546,45 @@ def move_metrics(t, theta, trajectory, tol=0.02):
         over = 100 * max(0.0, float(np.max(-np.sign(d) * e))) / abs(d)
         out.append((settle, over, abs(e[-1])))
     return np.array(out)
+
+
+def torque_band_energies(x, sq, fs, edges):
+    """Torque energy (N^2 m^2 s) per frequency band, plus the energy inside the bins.
+
+    The split of :func:`torque_distortion` into more bands, for the lecture on what f2
+    measures: the mean removed, a Parseval-scaled rfft of the bin means; the bin average
+    hides the factor sinc^2(f/fs) of each slow component, so the lowest band is divided by
+    it and that part is taken back from the in-bin energy, and the bands add up to the
+    exact AC energy.  With ``edges = [0, f_cut, fs/2]``, sqrt(sum of the bands above the
+    first / the first) is ``torque_distortion(x, fs, f_cut, sq)`` (lecture 4 checks it).
+
+    Parameters
+    ----------
+    x : array_like
+        Exact bin means of the torque (N m) at the bin rate ``fs``.
+    sq : array_like
+        Exact bin means of the torque squared (N^2 m^2).
+    fs : float
+        Bin rate (Hz).
+    edges : sequence of float
+        Band edges (Hz), increasing from 0; ``edges[1]`` is the low band's top.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``len(edges) - 1`` band energies and, last, the in-bin energy above ``fs/2``.
+    """
+    x = np.asarray(x, dtype=float)
+    sq = np.asarray(sq, dtype=float)
+    n = x.size
+    X = np.fft.rfft(x - x.mean())
+    f = np.fft.rfftfreq(n, 1.0 / fs)
+    w = np.where((f > 0) & (f < fs / 2), 2.0, 1.0)
+    E = w * np.abs(X) ** 2 / (n * fs)
+    E[0] = 0.0
+    low = (f > 0) & (f <= edges[1])
+    in_bins = np.sum(np.maximum(sq - x * x, 0.0)) / fs
+    moved = np.sum(E[low] * (1.0 / np.sinc(f[low] / fs) ** 2 - 1.0))
+    E[low] /= np.sinc(f[low] / fs) ** 2
+    bands = [E[(f > a) & (f <= b)].sum() for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    return np.array(bands + [max(in_bins - moved, 0.0)])

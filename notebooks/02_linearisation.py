@@ -2,9 +2,12 @@
 # jupyter:
 #   jupytext:
 #     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -39,40 +42,20 @@
 #    sinusoidal.
 
 # %%
-import ast
-import inspect
 import math
-import textwrap
 
 import control as ct
 import numpy as np
-from IPython.display import Markdown, display
 
 from bldc_course import QUICK, DrivePars, MotorPars, plots
 from bldc_course import linear as lin
+from bldc_course.display import show_code, table
 from bldc_course.simulate import run_open_loop
 
 motor = MotorPars()  # the paper's motor (lecture 1), trapezoidal back-EMF
 drive = DrivePars()  # 12 V, 20 kHz
 tc = lin.time_constants(motor, drive)
 TL = 0.02  # N m: the load of the validation runs (a fifth of the locked-rotor torque)
-
-
-def show_code(func):
-    """Print a function's source without its docstring: the equations as code."""
-    src = textwrap.dedent(inspect.getsource(func))
-    node = ast.parse(src).body[0]
-    lines = src.splitlines()
-    doc = node.body[0]
-    keep = lines[: doc.lineno - 1] + lines[doc.end_lineno :]
-    print("\n".join(keep))
-
-
-def table(header, rows):
-    """Display a Markdown table."""
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    display(Markdown("\n".join(out)))
 
 
 # %% [markdown]

@@ -2,9 +2,12 @@
 # jupyter:
 #   jupytext:
 #     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -38,21 +41,19 @@
 # 7. store tuned gains as package defaults, reproducibly.
 
 # %%
-import ast
-import inspect
 import math
 import tempfile
-import textwrap
 import time
 from pathlib import Path
 
 import control as ct
 import numpy as np
-from IPython.display import Markdown, display
+from IPython.display import display
 
 from bldc_course import QUICK, DrivePars, MotorPars, plots, stage1, widgets
 from bldc_course import linear as lin
 from bldc_course.control import pi_step
+from bldc_course.display import show_code, table
 from bldc_course.simulate import default_gains, simulate_speed
 
 motor = MotorPars()  # the paper's motor (trapezoidal back-EMF)
@@ -60,22 +61,6 @@ drive = DrivePars()  # 12 V, 20 kHz: Ts = 50 us
 Ts = drive.T_pwm
 SCHEMES = ("six-step", "foc")
 UNITS = {"six-step": ("s/rad", "1/rad"), "foc": ("A s/rad", "A/rad")}
-
-
-def show_code(func):
-    """Print a function's source without its docstring."""
-    src = textwrap.dedent(inspect.getsource(func))
-    node = ast.parse(src).body[0]
-    lines = src.splitlines()
-    keep = lines[: node.body[0].lineno - 1] + lines[node.body[0].end_lineno :]
-    print("\n".join(keep))
-
-
-def table(header, rows):
-    """Display a Markdown table."""
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    display(Markdown("\n".join(out)))
 
 
 def overshoot(t, w, t_step, w0, w1):

@@ -2,9 +2,12 @@
 # jupyter:
 #   jupytext:
 #     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -543,33 +546,10 @@ if not QUICK:  # the full run's front: the min-f2 end rings (the paper's "soluti
 EDGES = [0.0, 50.0, 500.0, 2000.0, 5e4]
 
 
-def band_energies(x, sq, fs, edges=EDGES):
-    """Torque energy (N^2 m^2 s) per band of ``edges`` (Hz), plus the energy inside the bins.
-
-    ``x``, ``sq``: exact bin means of the torque (N m) and of its square (N^2 m^2) at the
-    bin rate ``fs`` (Hz). The split of objectives.torque_distortion: DC removed,
-    Parseval-scaled rfft. The bin average hides the factor sinc^2(f/fs) of each slow
-    component in the bins; the low band is divided by it and the in-bin energy gives that
-    part back, so that the bands add up to the exact AC energy.
-    """
-    n = x.size
-    X = np.fft.rfft(x - x.mean())
-    f = np.fft.rfftfreq(n, 1.0 / fs)
-    w = np.where((f > 0) & (f < fs / 2), 2.0, 1.0)
-    E = w * np.abs(X) ** 2 / (n * fs)
-    E[0] = 0.0
-    low = (f > 0) & (f <= edges[1])
-    in_bins = np.sum(np.maximum(sq - x * x, 0.0)) / fs
-    moved = np.sum(E[low] * (1.0 / np.sinc(f[low] / fs) ** 2 - 1.0))
-    E[low] /= np.sinc(f[low] / fs) ** 2
-    bands = [E[(f > a) & (f <= b)].sum() for a, b in zip(edges[:-1], edges[1:], strict=True)]
-    return np.array(bands + [max(in_bins - moved, 0.0)])
-
-
 def bands_of(res, k):
-    """band_energies of candidate k of a simulation (its first sample is not a bin)."""
+    """obj.torque_band_energies of candidate k of a simulation (its first sample is not a bin)."""
     fs = 1.0 / (res.t[1] - res.t[0])
-    return band_energies(res.torque_mean[k, 1:], res.torque_sq_mean[k, 1:], fs)
+    return obj.torque_band_energies(res.torque_mean[k, 1:], res.torque_sq_mean[k, 1:], fs, EDGES)
 
 
 res3f = simulate(SCHEME, G3, motor=motor, trajectory=trajectory, dt_out=1e-5)
@@ -646,7 +626,8 @@ res_avg = simulate(
     SCHEME, G3[:1], motor=motor, trajectory=trajectory, inverter="average", dt_out=1e-5
 )
 bands_avg = bands_of(res_avg, 0)
-ideal_bands = band_energies(T_i, T_i**2, 1e5)  # 10 us samples of a piecewise-smooth torque
+# 10 us samples of a piecewise-smooth torque
+ideal_bands = obj.torque_band_energies(T_i, T_i**2, 1e5, EDGES)
 print(f"ideal ripple-free motion: f1 = {iae_ideal:.5f} rad s, f2 = {f2_ideal:.3f}")
 print(
     f"solution 1, averaged inverter: f2 = {res_avg.objectives['thd'][0]:.3f} "

@@ -7,7 +7,7 @@ import pytest
 
 MODULES = [
     "params", "plant", "inverter", "control", "simulate", "objectives", "trajectory",
-    "statespace", "linear", "tuning", "plots", "widgets", "stage1",
+    "statespace", "linear", "tuning", "plots", "widgets", "stage1", "display",
 ]  # fmt: skip
 
 

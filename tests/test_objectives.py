@@ -396,3 +396,16 @@ def test_ripple_ratio_guards():
         ripple_ratio(0.1, 0.005)
     with pytest.raises(ValueError, match="torque_mean"):
         ripple_ratio(np.nan, 0.01)
+
+
+def test_band_energies_reproduce_torque_distortion():
+    """The lecture's band split is the objective's split with more bands."""
+    from bldc_course.objectives import torque_band_energies, torque_distortion
+
+    fs = 10_000.0
+    t = np.arange(6000) / fs
+    x = 0.02 * np.sin(2 * np.pi * 5 * t) + 0.004 * np.sign(np.sin(2 * np.pi * 700 * t))
+    sq = x**2 + 1e-6  # some energy inside the bins
+    b = torque_band_energies(x, sq, fs, [0.0, 50.0, 500.0, fs / 2])
+    f2 = torque_distortion(x, fs, 50.0, torque_sq=sq)
+    assert np.sqrt(b[1:].sum() / b[0]) == pytest.approx(f2, rel=1e-9)

@@ -1,0 +1,46 @@
+"""Small display helpers the lecture notebooks share (IPython only, no physics).
+
+Kept out of the physics modules, like ``plots`` and ``widgets``: a notebook cell then
+reads ``show_code(six_step_rhs)`` or ``table(header, rows)``.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import textwrap
+
+__all__ = ["show_code", "table"]
+
+
+def show_code(func):
+    """Print a function's source without its docstring: the equations as code.
+
+    Parameters
+    ----------
+    func : callable
+        A Python function (for a numba function pass its ``py_func``).
+    """
+    src = textwrap.dedent(inspect.getsource(func))
+    node = ast.parse(src).body[0]
+    lines = src.splitlines()
+    doc = node.body[0]
+    keep = lines[: doc.lineno - 1] + lines[doc.end_lineno :]
+    print("\n".join(keep))
+
+
+def table(header, rows):
+    """Display a Markdown table in the notebook.
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column titles.
+    rows : iterable of sequences
+        One sequence of cells per row (formatted with ``str``).
+    """
+    from IPython.display import Markdown, display
+
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    display(Markdown("\n".join(out)))
