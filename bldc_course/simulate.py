@@ -337,15 +337,7 @@ def run_open_loop(
     -------
     Result
     """
-    motor = motor or MotorPars()
-    drive = drive or DrivePars()
-    cfg = cfg or SimCfg()
-    if inverter is not None:
-        if inverter not in FIDELITIES:
-            raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
-        cfg = cfg.replace(fidelity=inverter)
-    if scheme not in SCHEMES:
-        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    motor, drive, cfg, _ = _resolve(motor, drive, cfg, None, inverter, scheme)
     n_per = _check_duration(duration, drive)
     if scheme == "six-step":
         if duty is None:
@@ -762,16 +754,7 @@ def simulate(
     """
     from . import objectives as obj
 
-    motor = motor or MotorPars()
-    drive = drive or DrivePars()
-    cfg = cfg or SimCfg()
-    loop = loop or LoopCfg()
-    if inverter is not None:
-        if inverter not in FIDELITIES:
-            raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
-        cfg = cfg.replace(fidelity=inverter)
-    if scheme not in SCHEMES:
-        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+    motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
     if trajectory is None:
         trajectory = default_trajectory(seed=seed)
     if duration is None:
