@@ -4,10 +4,8 @@ Reference values are derived here from the equations (DESIGN.md section 1), neve
 from the code under test.
 """
 
-import ast
 import inspect
 import math
-import pathlib
 import re
 
 import control as ct
@@ -364,17 +362,6 @@ def test_position_derivative_bound_uses_speed_loop_peak(bounds):
 # ------------------------------------------------------------------------------------
 # House rules
 # ------------------------------------------------------------------------------------
-def test_no_plotting_or_widget_imports():
-    tree = ast.parse(pathlib.Path(lin.__file__).read_text())
-    names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
-    assert not names & {"matplotlib", "ipywidgets"}
-
-
 def test_every_public_argument_is_documented():
     for name in lin.__all__:
         obj = getattr(lin, name)

@@ -4,7 +4,6 @@ The refinement must never return something worse than its start; the defaults fi
 never change behind the user's back.
 """
 
-import ast
 import importlib
 import inspect
 import json
@@ -236,18 +235,7 @@ def test_saving_the_package_file_resets_default_gains(tmp_path, monkeypatch):
     assert s1.load_speed_defaults() == {"foc": [0.031, 12.5]}
 
 
-# --- hygiene -------------------------------------------------------------------------
-def test_no_plotting_imports():
-    tree = ast.parse(Path(s1.__file__).read_text())
-    names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
-    assert not names & {"matplotlib", "ipywidgets"}
-
-
+# --- hygiene (imports: tests/test_house_rules.py) -------------------------------------
 def _public_callables():
     for name in s1.__all__:
         obj = getattr(s1, name)
