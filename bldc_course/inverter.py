@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 
 __all__ = ["HIGH", "LOW", "solve_legs", "six_step_legs", "svpwm_duties", "svpwm"]
 
@@ -37,6 +37,7 @@ LOW = (1, 2, 2, 0, 0, 1)
 
 #: Leg command codes for six-step: high side on, off, or duty-averaged.
 PH_ON, PH_OFF, PH_AVG = 1, 0, 2
+_ONE_THIRD = 1.0 / 3.0  # a multiply: x / 3.0 would compile to a division
 
 
 @jit
@@ -99,7 +100,7 @@ def _violation(vf, Vdc):
     return max(-vf, vf - Vdc)
 
 
-@jit
+@jit_inline
 def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
     """Terminal voltages and current-driving voltages of one interval.
 
@@ -133,7 +134,7 @@ def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
     for _ in range(4):
         n = n0 + n1 + n2
         if n == 3:
-            vn = (v0 + v1 + v2 - e0 - e1 - e2) / 3.0
+            vn = (v0 + v1 + v2 - e0 - e1 - e2) * _ONE_THIRD
             return n0, n1, n2, v0, v1, v2, d0, d1, d2, v0 - vn - e0, v1 - vn - e1, v2 - vn - e2, vn
         if n == 2:
             if n0 == 0:

@@ -25,9 +25,9 @@ import numba
 import numpy as np
 
 from . import control as ctl
-from ._jit import jit, jit_parallel
-from .inverter import PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import emf_shape, hall_sector, phi1, phi2
+from ._jit import jit, jit_inline, jit_parallel
+from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
+from .plant import _3_PI, emf_shape, hall_sector, phi1, phi2
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -57,13 +57,15 @@ E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4,
 N_E = 9
 
 
-@jit
-def _mech(w0, s, beta, lam, A0, C0, el):
+@jit_inline
+def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
 
     Exact solution; ``el = exp(-lam s)`` is passed in (the currents need it too), and
     ``exp(-beta s)`` comes from its series since beta s (B/J times a few us) is ~1e-5.
-    Returns ``(w(s), integral_0^s w)``; beta = B/J (1/s), lam = R/Ls (1/s).
+    Returns ``(w(s), integral_0^s w)``; beta = B/J (1/s), lam = R/Ls (1/s),
+    ``inv_den = 1 / (beta - lam)`` (s), precomputed: a division here would sit on the
+    interval's critical path.
     """
     x = beta * s
     if x < 1e-3:
@@ -76,9 +78,8 @@ def _mech(w0, s, beta, lam, A0, C0, el):
         p2b = phi2(-x)
     ls = lam * s
     p1l = (1.0 - el) / ls if ls > 1e-8 else 1.0 - 0.5 * ls
-    den = beta - lam
-    w = w0 * eb + A0 * s * p1b + C0 * (el - eb) / den
-    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * s * (p1l - p1b) / den
+    w = w0 * eb + A0 * s * p1b + C0 * (el - eb) * inv_den
+    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * s * (p1l - p1b) * inv_den
     return w, wi
 
 
@@ -175,6 +176,12 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     tau = Ls / R
     lam = 1.0 / tau
     beta = B / J
+    # reciprocals once: divisions (14 cycles each) on the chain from one interval's state to
+    # the next were most of an interval's time
+    inv_R = 1.0 / R
+    inv_J = 1.0 / J
+    inv_p = 1.0 / p
+    inv_den = 1.0 / (beta - lam)
     nmax = out.shape[0]
     # state: phase currents (A), speed (rad/s), electrical angle (rad), time (s)
     i0 = 0.0
@@ -192,6 +199,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     # breakpoints of the schedule)
     m_win = max(1, int(math.ceil(T / dtmax - 1e-9)))
     t_win = T / m_win
+    inv_t_win = 1.0 / t_win
     sub_end = np.zeros(8 + m_win)
     sub_phase = np.zeros(8 + m_win, dtype=np.int64)
     sub_cv = np.zeros((8 + m_win, 3))
@@ -337,7 +345,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         acc = 0.0
         if not locked:
             f0a, f0b, f0c = emf_shape(th, shape)
-            acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) / J
+            acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) * inv_J
         # FOC: no diodes conduct and no Hall edge cuts the period, so the back-EMF is
         # frozen once per window (the same second-order freeze as one interval of length
         # t_win <= dt_max, predicted to the window's middle)
@@ -354,7 +362,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 cv1 = sub_cv[j, 1]
                 cv2 = sub_cv[j, 2]
             if freeze_win:
-                wj = int(math.floor((t - k * T) / t_win + 1e-6))
+                wj = int(math.floor((t - k * T) * inv_t_win + 1e-6))
                 if wj != win:
                     win = wj
                     sm = k * T + (wj + 0.5) * t_win - t
@@ -399,7 +407,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     v0 = cv0
                     v1 = cv1
                     v2 = cv2
-                    vn = (v0 + v1 + v2 - e0 - e1 - e2) / 3.0
+                    vn = (v0 + v1 + v2 - e0 - e1 - e2) * _ONE_THIRD
                     u0 = v0 - vn - e0
                     u1 = v1 - vn - e1
                     u2 = v2 - vn - e2
@@ -433,7 +441,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                             ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
                             ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
                             if dx != 0 and ix != 0.0:
-                                ax = ux / R
+                                ax = ux * inv_R
                                 # a diode current heading through zero within h (its value at
                                 # h has the other sign): locate the zero exactly
                                 if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
@@ -443,9 +451,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                                         ev = 1
                                         evx = xx
                         if hall_events and direction != 0.0 and not locked:
-                            m0 = math.floor(
-                                (th - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction
-                            )
+                            m0 = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
                             if direction > 0.0:
                                 thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
                                 dist = thb - th
@@ -475,9 +481,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     oneE = -math.expm1(-h * lam)
                     E = 1.0 - oneE
                 oneE2 = oneE * (1.0 + E)
-                a0 = u0 / R
-                a1 = u1 / R
-                a2 = u2 / R
+                a0 = u0 * inv_R
+                a1 = u1 * inv_R
+                a2 = u2 * inv_R
                 b0 = i0 - a0
                 b1 = i1 - a1
                 b2 = i2 - a2
@@ -501,12 +507,12 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 w1 = 0.0
                 wint = 0.0
                 if not locked:
-                    A0 = (ti - TLk) / J
-                    C0 = dT / J
-                    w1, wint = _mech(w, h, beta, lam, A0, C0, E)
+                    A0 = (ti - TLk) * inv_J
+                    C0 = dT * inv_J
+                    w1, wint = _mech(w, h, beta, lam, inv_den, A0, C0, E)
                     # friction: integral of w^2 with w taken linear over the interval (|error| ~
                     # h^2 |w w''| / 30: 1e-9 of the friction loss here)
-                    acc_fr += B * h / 3.0 * (w * w + w * w1 + w1 * w1)
+                    acc_fr += B * h * _ONE_THIRD * (w * w + w * w1 + w1 * w1)
                     acc_load += TLk * wint
                 # ---- output samples falling inside (t, t + h] ----
                 s_prev = 0.0
@@ -523,13 +529,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     wsmp = 0.0
                     wis = 0.0
                     if not locked:
-                        wsmp, wis = _mech(w, s, beta, lam, A0, C0, Es)
+                        wsmp, wis = _mech(w, s, beta, lam, inv_den, A0, C0, Es)
                     # the sample (as _record, written out: no call on the hot path)
                     out[nout, CH_IA] = a0 + b0 * Es
                     out[nout, CH_IB] = a1 + b1 * Es
                     out[nout, CH_IC] = a2 + b2 * Es
                     out[nout, CH_W] = wsmp
-                    out[nout, CH_TH] = (th + p * wis) / p
+                    out[nout, CH_TH] = (th + p * wis) * inv_p
                     out[nout, CH_TE] = ti + dT * Es
                     out[nout, CH_TEM] = binacc[0] / dtout
                     out[nout, CH_TE2] = binacc[1] / dtout
@@ -588,7 +594,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 w = w1
                 th = th + p * wint
                 if not locked:
-                    acc = (ti + dT * E - B * w - TLk) / J
+                    acc = (ti + dT * E - B * w - TLk) * inv_J
                 if ev == 2:
                     if abs(th - thb) < 1e-6:
                         # located by a quadratic predictor: snap onto the sector boundary

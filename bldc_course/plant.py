@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 
 __all__ = ["back_emf_shape", "SHAPE_CODES", "emf_shape", "hall_sector", "phi1", "phi2"]
 
@@ -44,6 +44,8 @@ SHAPE_CODES = {"trapezoidal": 0, "sinusoidal": 1}
 _K = 6.0 / math.pi  # slope of the trapezoid ramps (1/rad)
 _TWO_PI = 2.0 * math.pi
 _THIRD = _TWO_PI / 3.0
+_INV_TWO_PI = 1.0 / _TWO_PI
+_3_PI = 3.0 / math.pi  # Hall sectors per electrical rad
 
 
 @jit
@@ -60,7 +62,7 @@ def _trap(x):
     return -1.0 + _K * (x - 11.0 * math.pi / 6.0)
 
 
-@jit
+@jit_inline
 def emf_shape(theta_e, shape):
     """Back-EMF shape functions (f_a, f_b, f_c) at electrical angle theta_e (rad).
 
@@ -69,7 +71,7 @@ def emf_shape(theta_e, shape):
     """
     if shape == 1:
         return math.sin(theta_e), math.sin(theta_e - _THIRD), math.sin(theta_e + _THIRD)
-    x = theta_e - _TWO_PI * math.floor(theta_e / _TWO_PI)
+    x = theta_e - _TWO_PI * math.floor(theta_e * _INV_TWO_PI)
     xb = x - _THIRD
     if xb < 0.0:
         xb += _TWO_PI
@@ -87,7 +89,7 @@ def hall_sector(theta_e, direction):
     reached within 1e-7 of a sector counts as crossed in the direction of motion
     ``direction`` (+1, -1 or 0), so a located commutation is never taken twice.
     """
-    x = (theta_e - math.pi / 6.0) / (math.pi / 3.0) + 1e-7 * direction
+    x = (theta_e - math.pi / 6.0) * _3_PI + 1e-7 * direction
     return int(math.floor(x)) % 6
 
 
