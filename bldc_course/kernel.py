@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from . import control as ctl
-from ._jit import jit, jit_inline, jit_parallel
+from ._jit import jit, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
 from .plant import _3_PI, emf_shape, hall_sector, phi1, phi2
 
@@ -57,7 +57,7 @@ E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4,
 N_E = 9
 
 
-@jit_inline
+@jit
 def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
 
@@ -453,10 +453,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         if hall_events and direction != 0.0 and not locked:
                             m0 = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
                             if direction > 0.0:
-                                thb = math.pi / 6.0 + (m0 + 1.0) * math.pi / 3.0
+                                thb = math.pi / 6.0 + (m0 + 1.0) * (math.pi / 3.0)
                                 dist = thb - th
                             else:
-                                thb = math.pi / 6.0 + m0 * math.pi / 3.0
+                                thb = math.pi / 6.0 + m0 * (math.pi / 3.0)
                                 dist = th - thb
                             pw = p * w * direction
                             pa = p * acc * direction

@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit, jit_inline
+from ._jit import jit
 
 __all__ = ["back_emf_shape", "SHAPE_CODES", "emf_shape", "hall_sector", "phi1", "phi2"]
 
@@ -62,7 +62,7 @@ def _trap(x):
     return -1.0 + _K * (x - 11.0 * math.pi / 6.0)
 
 
-@jit_inline
+@jit
 def emf_shape(theta_e, shape):
     """Back-EMF shape functions (f_a, f_b, f_c) at electrical angle theta_e (rad).
 
