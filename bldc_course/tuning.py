@@ -58,6 +58,7 @@ except ImportError:  # pragma: no cover - exercised only without pymoo
 
 __all__ = [
     "tune_or_load",
+    "REPRODUCE_RTOL",
     "VARIABLES",
     "VARIABLE_UNITS",
     "OBJECTIVES",
@@ -1268,6 +1269,15 @@ def load_run(folder):
     )
 
 
+#: Relative tolerance to which a saved run's objectives must re-simulate for it to count as
+#: this model's run (:func:`tune_or_load`, and the lectures' re-simulation checks): the
+#: same code reproduces a run to the bit. Round-off is not a safe margin: the event-driven
+#: closed loop amplifies it, and reordering a few multiplications in the kernel moved f1
+#: by up to 5e-7 and f2 by up to 2e-6 (relative) on a saved front. So any change of the
+#: arithmetic tunes again (into a new folder; nothing saved is overwritten).
+REPRODUCE_RTOL = 1e-12
+
+
 def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix="",
                  **simulate_kwargs):  # fmt: skip
     """Tune (and save) or load a saved run with the same settings; never overwrite one.
@@ -1318,9 +1328,12 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
         same = (s.get("pop_size"), s.get("n_gen"), run.seed, s.get("evaluator")) == want
         if not same or not np.allclose(np.array(run.bounds), np.array(box.as_arrays())):
             continue
-        ends = [0, len(run.X) - 1]  # is the saved front still this model's front?
-        f1, f2, _ = evaluator(run.X[ends])  # (a batch, as in the tuning: same kernel path)
-        if np.allclose(np.column_stack([f1, f2]), run.F[ends], rtol=1e-7, atol=0.0):
+        # is the saved front still this model's front? (its ends; a run where every
+        # candidate failed has no front: its first and last evaluations then)
+        Xc, Fc = (run.X, run.F) if len(run.X) else (run.eval_X, run.eval_F)
+        ends = [0, len(Xc) - 1]
+        f1, f2, _ = evaluator(Xc[ends])  # (a batch, as in the tuning: same kernel path)
+        if np.allclose(np.column_stack([f1, f2]), Fc[ends], rtol=REPRODUCE_RTOL, atol=0.0):
             timing = folder / "timing.json"
             sec = json.loads(timing.read_text())["seconds"] if timing.is_file() else None
             return run, {"folder": folder, "seconds": sec, "loaded": True}

@@ -69,6 +69,7 @@ from bldc_course import (
 )
 from bldc_course import objectives as obj
 from bldc_course.tuning import (
+    REPRODUCE_RTOL,
     crowding_distance,
     hypervolume,
     make_evaluator,
@@ -451,7 +452,8 @@ assert not np.array_equal(tiny[0].eval_X, tiny[2].eval_X)
 # spread of both fitness values". `select_solutions` does the same: smallest f1
 # (solution 1), smallest f2 (solution `m`) and the knee, found by pymoo's
 # `HighTradeoffPoints` on the normalised front. We simulate them again with the
-# evaluator's settings; the objectives must come out as the front says.
+# evaluator's settings; the objectives must come out as the front says (to the bit for a
+# run made now, to `REPRODUCE_RTOL` for one loaded from `results/`).
 
 # %%
 keys = ("min_f1", "knee", "min_f2")
@@ -464,8 +466,9 @@ for k in keys:
 G3 = np.array([choices[k].gains for k in keys])
 labels3 = [f"solution {choices[k].index + 1} ({k})" for k in keys]
 res3 = simulate(SCHEME, G3, motor=motor, trajectory=trajectory)
-assert np.allclose(res3.objectives["iae"], [choices[k].objectives[0] for k in keys], rtol=1e-12)
-assert np.allclose(res3.objectives["thd"], [choices[k].objectives[1] for k in keys], rtol=1e-12)
+F3 = np.array([choices[k].objectives for k in keys])
+assert np.allclose(res3.objectives["iae"], F3[:, 0], rtol=REPRODUCE_RTOL, atol=0.0)
+assert np.allclose(res3.objectives["thd"], F3[:, 1], rtol=REPRODUCE_RTOL, atol=0.0)
 
 # %%
 plots.position_responses(res3, labels3, title="Six-step: tracked position (the paper's Fig. 8)")

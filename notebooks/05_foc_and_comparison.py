@@ -63,7 +63,7 @@ from bldc_course import (
 )
 from bldc_course import objectives as obj
 from bldc_course.plant import back_emf_shape
-from bldc_course.tuning import hypervolume, tune_or_load
+from bldc_course.tuning import REPRODUCE_RTOL, hypervolume, tune_or_load
 from bldc_course.widgets import position_pid_panel
 
 POP = 10  # the paper's population size
@@ -219,7 +219,9 @@ plots.torque_profiles(
 # %%
 # Checks: the re-simulation reproduces the front; every chosen FOC solution ends the
 # final hold within 0.1 mrad (integral action: zero steady-state error).
-assert np.allclose(res_foc.objectives["iae"], runs["FOC"].F[pick_foc, 0], rtol=1e-12)
+assert np.allclose(
+    res_foc.objectives["iae"], runs["FOC"].F[pick_foc, 0], rtol=REPRODUCE_RTOL, atol=0.0
+)
 assert np.all(res_foc.objectives["final_error"] < 1e-4)
 
 # %% [markdown]

@@ -594,3 +594,55 @@ def test_make_evaluator_on_the_real_simulator():
     r = tune(ev, bounds, pop_size=4, n_gen=2, progress=False)
     assert r.n_eval == 8 and len(r.F) >= 1
     assert np.all(np.isfinite(r.F)) and np.all(r.eval_F >= 0)
+
+
+def _scale_saved_front(folder, factor):
+    """Multiply the saved f1 column of pareto.csv by ``factor`` (as a changed model would)."""
+    path = folder / "pareto.csv"
+    lines = path.read_text().splitlines()
+    rows = [lines[0]]
+    for line in lines[1:]:
+        v = line.split(",")
+        v[3] = repr(float(v[3]) * factor)
+        rows.append(",".join(v))
+    path.write_text("\n".join(rows) + "\n")
+
+
+def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path):
+    """A saved run is reused while its ends re-simulate within REPRODUCE_RTOL (the last
+    digits of a CSV round trip keep it), and a run whose front the model no longer gives
+    (here off by 1e-9, as a reordered sum in the kernel would make it) is made again in a
+    new folder, the old one left as it was."""
+    from bldc_course.tuning import REPRODUCE_RTOL, tune_or_load
+
+    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.15)
+    run1, info1 = tune_or_load("r", "six-step", **kw)
+    assert not info1["loaded"] and info1["folder"] == tmp_path / "r"
+    run2, info2 = tune_or_load("r", "six-step", **kw)
+    assert info2["loaded"] and info2["folder"] == tmp_path / "r"
+    assert np.array_equal(run2.F, run1.F) and np.array_equal(run2.X, run1.X)
+    # a last-digit change: still this model's run
+    _scale_saved_front(tmp_path / "r", 1.0 + 1e-2 * REPRODUCE_RTOL)
+    _, info3 = tune_or_load("r", "six-step", **kw)
+    assert info3["loaded"] and info3["folder"] == tmp_path / "r"
+    # a changed model (or changed arithmetic): made again in r-v2, r untouched
+    _scale_saved_front(tmp_path / "r", 1.0 + 1e3 * REPRODUCE_RTOL)
+    before = (tmp_path / "r" / "pareto.csv").read_text()
+    run4, info4 = tune_or_load("r", "six-step", **kw)
+    assert not info4["loaded"] and info4["folder"] == tmp_path / "r-v2"
+    assert (tmp_path / "r" / "pareto.csv").read_text() == before
+    assert np.array_equal(run4.F, run1.F)  # same seed, same model: the same front
+
+
+def test_tune_or_load_reloads_a_run_in_which_every_candidate_failed(tmp_path):
+    """0.05 s ends before the first move: no motion, every candidate takes the penalty and
+    the front is empty. Loading such a run checks its evaluations instead (no IndexError)."""
+    from bldc_course.tuning import tune_or_load
+
+    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.05)
+    with pytest.warns(RuntimeWarning, match="no feasible candidate"):
+        run1, info1 = tune_or_load("none", "six-step", **kw)
+    assert len(run1.X) == 0 and run1.eval_failed.all() and not info1["loaded"]
+    run2, info2 = tune_or_load("none", "six-step", **kw)
+    assert info2["loaded"] and info2["folder"] == tmp_path / "none"
+    assert np.array_equal(run2.eval_F, run1.eval_F)
