@@ -27,7 +27,7 @@ import numpy as np
 from . import control as ctl
 from ._jit import jit, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import _3_PI, emf_shape, hall_sector, phi1, phi2
+from .plant import _3_PI, emf_shape, phi1, phi2
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -259,6 +259,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     c0 = 1
     c1 = 1
     c2 = 1
+    sec_m = math.nan  # Hall sector count the six-step legs were set for
+    sector = 0
+    legs_phase = -1
     cv0 = 0.0
     cv1 = 0.0
     cv2 = 0.0
@@ -287,6 +290,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
             )
         nsub = 0
         duty = 0.0
+        legs_phase = -1  # a new duty: six-step leg commands again
         if scheme == SCHEME_SIX_STEP:
             duty = min(1.0, max(-1.0, cmd[0]))
             if fid == 1:
@@ -379,9 +383,22 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     direction = 1.0
                 elif w < 0.0 or (w == 0.0 and acc < 0.0):
                     direction = -1.0
+                # exp(-h/tau) of the interval as first proposed, early: it is needed last and
+                # its latency overlaps the event search (an event cut recomputes it)
+                h0 = h
+                oneE0 = -math.expm1(-h * lam)
                 if scheme == SCHEME_SIX_STEP:
-                    sector = hall_sector(th, direction)
-                    c0, c1, c2, cv0, cv1, cv2 = six_step_legs(sector, duty, phase, Vdc)
+                    # the sector (as plant.hall_sector) and the leg commands change only at a
+                    # commutation, a new duty or a new sub-period: kept, they stay off the
+                    # chain from one interval's state to the next
+                    m0s = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
+                    if m0s != sec_m:
+                        sec_m = m0s
+                        sector = int(m0s) % 6
+                        legs_phase = -1
+                    if phase != legs_phase:
+                        legs_phase = phase
+                        c0, c1, c2, cv0, cv1, cv2 = six_step_legs(sector, duty, phase, Vdc)
                 ev = 0
                 evx = -1
                 thb = 0.0
@@ -434,7 +451,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         hnew = h
                         Eh = -1.0
                         if d0 != 0 or d1 != 0 or d2 != 0:
-                            Eh = math.exp(-h * lam)
+                            Eh = 1.0 - oneE0 if h == h0 else math.exp(-h * lam)
                             hE = h
                         for xx in range(3):
                             dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
@@ -474,7 +491,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 if h < tres:
                     h = tres
                 # ---- advance in closed form over [0, h] ----
-                if Eh >= 0.0 and h == hE and h * lam > 1e-3:
+                if h == h0:
+                    oneE = oneE0
+                    E = 1.0 - oneE
+                elif Eh >= 0.0 and h == hE and h * lam > 1e-3:
                     E = Eh
                     oneE = 1.0 - Eh
                 else:
