@@ -17,7 +17,7 @@ from pathlib import Path
 import numba
 from numba.core import config
 
-__all__ = ["jit", "jit_parallel", "KERNEL_SOURCES", "cache_dir"]
+__all__ = ["jit", "jit_inline", "jit_parallel", "KERNEL_SOURCES", "cache_dir"]
 
 _HERE = Path(__file__).resolve().parent
 #: The files whose numba functions call each other; any change to one recompiles all.
@@ -61,6 +61,15 @@ def jit(fn):
     the bit.
     """
     return _decorate(fn, fastmath=False, error_model="numpy")
+
+
+def jit_inline(fn):
+    """Like :func:`jit`, and inlined into numba callers at numba's IR level.
+
+    For the small scalar helpers of the interval loop: called, each passes its arguments
+    and tuple results through memory, and the interval is bound by instruction count.
+    """
+    return _decorate(fn, fastmath=False, error_model="numpy", inline="always")
 
 
 def jit_parallel(fn):

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 
 __all__ = ["HIGH", "LOW", "solve_legs", "six_step_legs", "svpwm_duties", "svpwm"]
 
@@ -100,7 +100,7 @@ def _violation(vf, Vdc):
     return max(-vf, vf - Vdc)
 
 
-@jit
+@jit_inline
 def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
     """Terminal voltages and current-driving voltages of one interval.
 

@@ -25,9 +25,9 @@ import numba
 import numpy as np
 
 from . import control as ctl
-from ._jit import jit, jit_parallel
+from ._jit import jit, jit_inline, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import _3_PI, emf_shape, phi1, phi2
+from .plant import _3_PI, emf_shape, phi1, phi2, trap_in_sector
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -57,7 +57,7 @@ E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4,
 N_E = 9
 
 
-@jit
+@jit_inline
 def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
 
@@ -67,19 +67,21 @@ def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     ``inv_den = 1 / (beta - lam)`` (s), precomputed: a division here would sit on the
     interval's critical path.
     """
+    # (constants as products: without fast-math the compiler keeps x / 6.0 a division)
     x = beta * s
     if x < 1e-3:
-        eb = 1.0 - x * (1.0 - x * (0.5 - x / 6.0))
-        p1b = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))
-        p2b = 0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x / 120.0))
+        eb = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
+        p1b = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0)))
+        p2b = 0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))
     else:
         eb = math.exp(-x)
         p1b = phi1(-x)
         p2b = phi2(-x)
     ls = lam * s
-    p1l = (1.0 - el) / ls if ls > 1e-8 else 1.0 - 0.5 * ls
+    # s phi1(-lam s) = (1 - el) / lam, with 1 / lam hoisted out of the loop by the compiler
+    sp1l = (1.0 - el) * (1.0 / lam) if ls > 1e-8 else s * (1.0 - 0.5 * ls)
     w = w0 * eb + A0 * s * p1b + C0 * (el - eb) * inv_den
-    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * s * (p1l - p1b) * inv_den
+    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * (sp1l - s * p1b) * inv_den
     return w, wi
 
 
@@ -239,6 +241,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     speed_sensor = int(c[ctl.C_SPEED_SENSOR])
     tf_w = c[ctl.C_TF_SPEED]
     hall_events = scheme == SCHEME_SIX_STEP or speed_sensor == 2
+    six_trap = scheme == SCHEME_SIX_STEP and shape == 0
     w_meas = w
     thq_prev = th / p
     t_edge = -1.0
@@ -438,7 +441,11 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                             fc = pfc
                         else:
                             wm = w + 0.5 * h * acc
-                            fa, fb, fc = emf_shape(th + p * h * (0.5 * w + 0.125 * h * acc), shape)
+                            thf = th + p * h * (0.5 * w + 0.125 * h * acc)
+                            if six_trap:  # linear inside the sector the legs were set for
+                                fa, fb, fc = trap_in_sector(thf, sec_m, sector)
+                            else:
+                                fa, fb, fc = emf_shape(thf, shape)
                         e0 = ke * wm * fa
                         e1 = ke * wm * fb
                         e2 = ke * wm * fc
@@ -571,12 +578,16 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     s_prev = s
                     E_prev = Es
                     nout += 1
-                binacc[0] += ti * (h - s_prev) + dT * tau * (E_prev - E)
-                binacc[1] += (
-                    ti * ti * (h - s_prev)
-                    + 2.0 * ti * dT * tau * (E_prev - E)
-                    + dT * dT * 0.5 * tau * (E_prev * E_prev - E * E)
-                )
+                if s_prev == 0.0:  # no sample inside: the bin gets the whole interval
+                    binacc[0] += teint
+                    binacc[1] += te2int
+                else:
+                    binacc[0] += ti * (h - s_prev) + dT * tau * (E_prev - E)
+                    binacc[1] += (
+                        ti * ti * (h - s_prev)
+                        + 2.0 * ti * dT * tau * (E_prev - E)
+                        + dT * dT * 0.5 * tau * (E_prev * E_prev - E * E)
+                    )
                 # ---- new state ----
                 i0 = a0 + b0 * E
                 i1 = a1 + b1 * E

@@ -34,9 +34,17 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 
-__all__ = ["back_emf_shape", "SHAPE_CODES", "emf_shape", "hall_sector", "phi1", "phi2"]
+__all__ = [
+    "back_emf_shape",
+    "SHAPE_CODES",
+    "emf_shape",
+    "hall_sector",
+    "phi1",
+    "phi2",
+    "trap_in_sector",
+]
 
 #: Integer codes of the back-EMF shapes inside the kernel.
 SHAPE_CODES = {"trapezoidal": 0, "sinusoidal": 1}
@@ -62,7 +70,7 @@ def _trap(x):
     return -1.0 + _K * (x - 11.0 * math.pi / 6.0)
 
 
-@jit
+@jit_inline
 def emf_shape(theta_e, shape):
     """Back-EMF shape functions (f_a, f_b, f_c) at electrical angle theta_e (rad).
 
@@ -79,6 +87,42 @@ def emf_shape(theta_e, shape):
     if xc >= _TWO_PI:
         xc -= _TWO_PI
     return _trap(x), _trap(xb), _trap(xc)
+
+
+def _sector_tables():
+    """Trapezoid shapes inside each Hall sector: ``f_x = F0 + S (theta_e - theta_s)``.
+
+    The trapezoid's corners sit on the Hall boundaries ``theta_s = pi/6 + m pi/3``, so
+    inside a sector every ``f_x`` is linear in the angle: two phases flat at +-1, one
+    ramping with slope +-6/pi. Returns ``(F0, S)``, 18 values each, index ``3 sector + x``;
+    built from :func:`back_emf_shape` and rounded to the exact values +-1, 0, +-6/pi.
+    """
+    F0, S = [], []
+    for k in range(6):
+        start = math.pi / 6.0 + k * math.pi / 3.0
+        f0 = back_emf_shape(start + 1e-9)
+        f1 = back_emf_shape(start + math.pi / 3.0 - 1e-9)
+        for x in range(3):
+            F0.append(float(round(f0[x])))
+            S.append(float(round((f1[x] - f0[x]) / 2.0)) * _K)
+    return tuple(F0), tuple(S)
+
+
+@jit_inline
+def trap_in_sector(theta_e, m, sector):
+    """Trapezoidal (f_a, f_b, f_c) at ``theta_e`` (rad) in Hall sector ``sector`` (0..5),
+    whose start is the boundary ``pi/6 + m pi/3`` (``m`` the unwrapped sector count).
+
+    The same values as :func:`emf_shape` (to round-off) without wrapping or branches:
+    the six-step kernel knows the sector and evaluates this on every interval.
+    """
+    dx = theta_e - (math.pi / 6.0 + m * (math.pi / 3.0))
+    j = 3 * sector
+    return (
+        _TRAP_F0[j] + _TRAP_S[j] * dx,
+        _TRAP_F0[j + 1] + _TRAP_S[j + 1] * dx,
+        _TRAP_F0[j + 2] + _TRAP_S[j + 2] * dx,
+    )
 
 
 @jit
@@ -156,3 +200,6 @@ def back_emf_shape(theta_e, shape="trapezoidal"):
     if shape == "sinusoidal":
         return np.sin(shifted)
     return _trapezoid(shifted)
+
+
+_TRAP_F0, _TRAP_S = _sector_tables()
