@@ -774,6 +774,17 @@ def simulate(
         raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
     T = drive.T_pwm
     dur = n_per * T
+    fc = obj.F_CUT_DEFAULT if f_cut is None else float(_finite("f_cut", f_cut))
+    if not 0.0 < fc < 0.5 / dt_out:
+        raise ParameterError(
+            f"f_cut = {f_cut!r}: allowed is 0 < f_cut < {0.5 / dt_out:g} Hz (half the output "
+            f"rate 1/dt_out)"
+        )
+    if dur < 1.0 / fc:
+        raise ParameterError(
+            f"duration = {duration!r} s: the torque objective f2 needs at least one period "
+            f"of its cutoff, 1/f_cut = {1.0 / fc:g} s (f_cut = {fc:g} Hz)"
+        )
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
                 theta0=float(trajectory.reference(np.array([0.0]))[0]))  # fmt: skip
     tk = np.arange(n_per) * T
@@ -803,7 +814,7 @@ def simulate(
         f2 = obj.torque_distortion(
             res.series["torque_mean"][:, 1:],
             1.0 / dt_out,
-            obj.F_CUT_DEFAULT if f_cut is None else f_cut,
+            fc,
             torque_sq=res.series["torque_sq_mean"][:, 1:],
         )
     f1, f2, failed = obj.safe_objectives(f1, f2, ok)

@@ -208,6 +208,24 @@ def test_bad_loop_settings_are_refused():
         simulate("six-step", position_gains=[1.0, 2.0])
     with pytest.raises(ParameterError, match="position_gains"):
         simulate("six-step", position_gains=[1.0, float("nan"), 0.0])
+    # f2 needs a record of at least 1/f_cut: refused up front, naming the duration
+    with pytest.raises(ParameterError, match="duration = 0.01 s.*1/f_cut = 0.02 s"):
+        simulate("six-step", duration=0.01)
+    with pytest.raises(ParameterError, match="f_cut"):
+        simulate("six-step", duration=0.05, f_cut=6000.0)
+
+
+def test_cli_refuses_a_closed_loop_too_short_for_f2_in_one_line():
+    import subprocess
+    import sys
+
+    p = subprocess.run(
+        [sys.executable, "-m", "bldc_course", "simulate", "--scheme", "foc", "--duration",
+         "0.01", "--json"], capture_output=True, text=True,
+    )  # fmt: skip
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.strip().startswith("error: duration = 0.01 s")
+    assert len(p.stderr.strip().splitlines()) == 1
 
 
 def test_default_gains_documented_units():
