@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 
 __all__ = [
     "pid_step",
@@ -205,7 +205,7 @@ def inv_park_abc(vd, vq, theta_e):
     return al, -0.5 * al + _SQ3_2 * be, -0.5 * al - _SQ3_2 * be
 
 
-@jit
+@jit_inline
 def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, ref, k):
     """The whole controller for one sample.
 
