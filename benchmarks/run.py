@@ -11,7 +11,8 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
 * the same averaged six-step model through python-control (``input_output_response`` on
   the ``nlsys`` of :mod:`bldc_course.linear`) and through ``scipy.integrate.solve_ivp``;
 * import plus first simulation with a warm numba cache, in a fresh interpreter;
-* closed loop (cascaded position control on the default trajectory), when available.
+* closed loop (cascaded position control on the default trajectory), when available;
+* the compiled kernel alone on the arrays of some of these jobs (minimum of the repeats).
 """
 
 from __future__ import annotations
@@ -64,6 +65,48 @@ def bench_open_loop(results):
     results["six-step switching, batch 10, all cores"] = per_sim_second(t, dur, 10)
     t = median_time(lambda: run_open_loop("six-step", duration=dur, inverter="average", **batch))
     results["six-step average, batch 10, all cores"] = per_sim_second(t, dur, 10)
+
+
+def min_time(fn, repeats=REPEATS):
+    """Shortest of the repeats: for the kernel alone, the figure least disturbed by the
+    other tenants of a shared machine (the kernel does the same work every time)."""
+    fn()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def bench_kernel_only(results):
+    """The compiled kernel alone, one candidate on one core: the arrays of a real call
+    are captured once and the kernel is timed on them, without the Python around it."""
+    import bldc_course.kernel as K
+    from bldc_course.simulate import default_trajectory, simulate
+
+    numba.set_num_threads(1)
+    orig = K.run_batch
+    jobs = {
+        "six-step switching": lambda: run_open_loop("six-step", duration=1.0, **OPEN),
+        "six-step average": lambda: run_open_loop(
+            "six-step", duration=1.0, inverter="average", **OPEN
+        ),
+        "closed loop six-step": lambda: simulate("six-step", trajectory=default_trajectory()),
+        "closed loop foc": lambda: simulate("foc", trajectory=default_trajectory()),
+    }
+    for name, job in jobs.items():
+        captured = []
+        K.run_batch = lambda *a, _c=captured: (_c.append(a), orig(*a))[1]
+        try:
+            job()
+        finally:
+            K.run_batch = orig
+        args = captured[0]
+        dur = args[3].shape[0] * args[0][K.P_T]
+        t = min_time(lambda a=args: orig(*a))
+        results[f"kernel only: {name}, 1 cand, 1 core (min)"] = per_sim_second(t, dur)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
 
 def bench_reference_tools(results):
@@ -175,6 +218,7 @@ def write_readme(results, path="README.md"):
 def main():
     results = {}
     bench_open_loop(results)
+    bench_kernel_only(results)
     bench_reference_tools(results)
     bench_startup(results)
     bench_closed_loop(results)
