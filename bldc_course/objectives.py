@@ -33,6 +33,7 @@ __all__ = [
     "iae",
     "thd",
     "torque_distortion",
+    "check_cutoff",
     "safe_objectives",
     "ripple_ratio",
 ]
@@ -268,6 +269,29 @@ def thd(x, fs, f1, n_harmonics=None):
 
 
 # --- f2 ---------------------------------------------------------------------------------
+def check_cutoff(f_cut, fs, n):
+    """Refuse a cutoff :func:`torque_distortion` cannot use on ``n`` samples at rate ``fs``.
+
+    Allowed is ``0 < f_cut < fs/2`` and a record long enough to hold one DFT bin below the
+    cutoff, ``n / fs >= 1 / f_cut``. Returns ``(f_cut, fs)`` as floats (Hz); raises
+    ValueError naming what is wrong. :func:`bldc_course.simulate.simulate` calls it before
+    simulating, so a too-short run is refused before its cost is paid.
+    """
+    fs = _positive_finite("fs", fs)
+    if isinstance(f_cut, bool) or not isinstance(f_cut, (int, float, np.integer, np.floating)):
+        raise ValueError(f"f_cut = {f_cut!r}: must be a real number (Hz)")
+    f_cut = float(f_cut)
+    if not math.isfinite(f_cut) or not 0.0 < f_cut < fs / 2:
+        raise ValueError(f"f_cut = {f_cut!r} Hz: allowed is 0 < f_cut < fs/2 = {fs / 2:g} Hz")
+    if math.floor(f_cut * n / fs + 1e-9) < 1:
+        raise ValueError(
+            f"f_cut = {f_cut:g} Hz is below the frequency resolution fs/n = {fs / n:g} Hz of "
+            f"a record of n = {n} samples: need a record of at least 1/f_cut = "
+            f"{1 / f_cut:g} s"
+        )
+    return f_cut, fs
+
+
 def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     """Torque distortion f2: ripple energy over demanded energy, ``sqrt(E_high / E_low)``.
 
@@ -341,21 +365,10 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
         On a bad ``fs`` or ``f_cut``, a record too short to hold a bin below ``f_cut``,
         mismatched shapes, or a ``torque_sq`` below ``torque**2``.
     """
-    fs = _positive_finite("fs", fs)
-    if isinstance(f_cut, bool) or not isinstance(f_cut, (int, float, np.integer, np.floating)):
-        raise ValueError(f"f_cut = {f_cut!r}: must be a real number (Hz)")
-    f_cut = float(f_cut)
-    if not math.isfinite(f_cut) or not 0.0 < f_cut < fs / 2:
-        raise ValueError(f"f_cut = {f_cut!r} Hz: allowed is 0 < f_cut < fs/2 = {fs / 2:g} Hz")
     x = _signal("torque", torque, finite=False)
     n = x.shape[-1]
+    f_cut, fs = check_cutoff(f_cut, fs, n)
     k_cut = math.floor(f_cut * n / fs + 1e-9)  # highest bin index in the low band
-    if k_cut < 1:
-        raise ValueError(
-            f"f_cut = {f_cut:g} Hz is below the frequency resolution fs/n = {fs / n:g} Hz of "
-            f"a record of n = {n} samples: need a record of at least 1/f_cut = "
-            f"{1 / f_cut:g} s"
-        )
     with np.errstate(invalid="ignore", over="ignore"):
         if torque_sq is None:
             intra = np.zeros(x.shape[:-1])

@@ -774,24 +774,21 @@ def simulate(
         raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
     T = drive.T_pwm
     dur = n_per * T
-    fc = obj.F_CUT_DEFAULT if f_cut is None else float(_finite("f_cut", f_cut))
-    if not 0.0 < fc < 0.5 / dt_out:
+    n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
+    try:  # the check torque_distortion makes on the bins, before the cost of the run
+        fc = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut, 1.0 / dt_out,
+                              n_out - 1)[0]  # fmt: skip
+    except ValueError as err:
         raise ParameterError(
-            f"f_cut = {f_cut!r}: allowed is 0 < f_cut < {0.5 / dt_out:g} Hz (half the output "
-            f"rate 1/dt_out)"
-        )
-    if dur < 1.0 / fc:
-        raise ParameterError(
-            f"duration = {duration!r} s: the torque objective f2 needs at least one period "
-            f"of its cutoff, 1/f_cut = {1.0 / fc:g} s (f_cut = {fc:g} Hz)"
-        )
+            f"duration = {duration!r} s, dt_out = {dt_out!r} s: the torque objective f2 "
+            f"cannot be formed: {err}"
+        ) from None
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
                 theta0=float(trajectory.reference(np.array([0.0]))[0]))  # fmt: skip
     tk = np.arange(n_per) * T
     ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
     TL = np.ascontiguousarray(trajectory.load_torque(tk) + float(load_torque), dtype=float)
     cpar = _closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
-    n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
     out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
     settings = {
         "scheme": scheme,
