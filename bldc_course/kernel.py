@@ -27,7 +27,7 @@ import numpy as np
 from . import control as ctl
 from ._jit import jit, jit_inline, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import _3_PI, emf_shape, phi1, phi2, trap_in_sector
+from .plant import emf_shape, hall_count, phi1, phi2, trap_in_sector
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -64,8 +64,8 @@ def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     Exact solution; ``el = exp(-lam s)`` is passed in (the currents need it too), and
     ``exp(-beta s)`` comes from its series since beta s (B/J times a few us) is ~1e-5.
     Returns ``(w(s), integral_0^s w)``; beta = B/J (1/s), lam = R/Ls (1/s),
-    ``inv_den = 1 / (beta - lam)`` (s), precomputed: a division here would sit on the
-    interval's critical path.
+    ``inv_den = 1 / (beta - lam)`` (s), precomputed once per run instead of a division
+    per interval.
     """
     # (constants as products: without fast-math the compiler keeps x / 6.0 a division)
     x = beta * s
@@ -178,8 +178,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     tau = Ls / R
     lam = 1.0 / tau
     beta = B / J
-    # reciprocals once: divisions (14 cycles each) on the chain from one interval's state to
-    # the next were most of an interval's time
+    # reciprocals once: without fast-math every x / R stays a division (~14 cycles, few per
+    # cycle); multiplying by these took ~10 % off an interval
     inv_R = 1.0 / R
     inv_J = 1.0 / J
     inv_p = 1.0 / p
@@ -386,18 +386,20 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     direction = 1.0
                 elif w < 0.0 or (w == 0.0 and acc < 0.0):
                     direction = -1.0
-                # exp(-h/tau) of the interval as first proposed, early: it is needed last and
-                # its latency overlaps the event search (an event cut recomputes it)
+                # exp(-h/tau) of the interval as first proposed: the diode check and the advance
+                # share it (an event cut recomputes it)
                 h0 = h
                 oneE0 = -math.expm1(-h * lam)
+                # the Hall sector count, once per interval: the six-step sector and the next
+                # commutation boundary come from it
+                m0 = hall_count(th, direction) if hall_events else 0.0
                 if scheme == SCHEME_SIX_STEP:
                     # the sector (as plant.hall_sector) and the leg commands change only at a
-                    # commutation, a new duty or a new sub-period: kept, they stay off the
-                    # chain from one interval's state to the next
-                    m0s = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
-                    if m0s != sec_m:
-                        sec_m = m0s
-                        sector = int(m0s) % 6
+                    # commutation, a new duty or a new sub-period: kept, they are computed
+                    # on a few intervals instead of all
+                    if m0 != sec_m:
+                        sec_m = m0
+                        sector = int(m0) % 6
                         legs_phase = -1
                     if phase != legs_phase:
                         legs_phase = phase
@@ -475,7 +477,6 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                                         ev = 1
                                         evx = xx
                         if hall_events and direction != 0.0 and not locked:
-                            m0 = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
                             if direction > 0.0:
                                 thb = math.pi / 6.0 + (m0 + 1.0) * (math.pi / 3.0)
                                 dist = thb - th

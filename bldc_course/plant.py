@@ -40,6 +40,7 @@ __all__ = [
     "back_emf_shape",
     "SHAPE_CODES",
     "emf_shape",
+    "hall_count",
     "hall_sector",
     "phi1",
     "phi2",
@@ -111,7 +112,7 @@ def _sector_tables():
 @jit_inline
 def trap_in_sector(theta_e, m, sector):
     """Trapezoidal (f_a, f_b, f_c) at ``theta_e`` (rad) in Hall sector ``sector`` (0..5),
-    whose start is the boundary ``pi/6 + m pi/3`` (``m`` the unwrapped sector count).
+    whose start is the boundary ``pi/6 + m pi/3`` (``m`` from :func:`hall_count`).
 
     The same values as :func:`emf_shape` (to round-off) without wrapping or branches:
     the six-step kernel knows the sector and evaluates this on every interval.
@@ -125,16 +126,25 @@ def trap_in_sector(theta_e, m, sector):
     )
 
 
+@jit_inline
+def hall_count(theta_e, direction):
+    """Unwrapped Hall sector count ``m`` of electrical angle theta_e (rad): the sector
+    starts at the boundary ``pi/6 + m pi/3``; :func:`hall_sector` is ``m mod 6``.
+
+    A boundary reached within 1e-7 of a sector counts as crossed in the direction of
+    motion ``direction`` (+1, -1 or 0), so a located commutation is never taken twice.
+    """
+    return math.floor((theta_e - math.pi / 6.0) * _3_PI + 1e-7 * direction)
+
+
 @jit
 def hall_sector(theta_e, direction):
-    """Hall sector 0..5 of electrical angle theta_e (rad).
+    """Hall sector 0..5 of electrical angle theta_e (rad) when moving in ``direction``
+    (+1, -1 or 0; see :func:`hall_count` for how a boundary counts).
 
-    Sector 0 spans [30, 90) electrical degrees, where f_a = +1 and f_b = -1.  A boundary
-    reached within 1e-7 of a sector counts as crossed in the direction of motion
-    ``direction`` (+1, -1 or 0), so a located commutation is never taken twice.
+    Sector 0 spans [30, 90) electrical degrees, where f_a = +1 and f_b = -1.
     """
-    x = (theta_e - math.pi / 6.0) * _3_PI + 1e-7 * direction
-    return int(math.floor(x)) % 6
+    return int(hall_count(theta_e, direction)) % 6
 
 
 @jit
