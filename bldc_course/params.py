@@ -195,6 +195,30 @@ class DrivePars:
         return replace(self, **changes)
 
 
+#: Default interval cap ``SimCfg.dt_max`` (s) per (scheme, fidelity).  Chosen by a
+#: convergence study against a 4x and an 8x finer cap (0.3 s open loop at duties
+#: 0.15-1.0 and vq = 2-12 V, and the closed loop on the default trajectory):
+#:
+#: * six-step, switching, 25 us: at 50 us the light-load (discontinuous-conduction) peak
+#:   current moves by 1.7 % and the duty-0.3 torque ripple by 1.6 %; at 25 us all stay
+#:   within 0.3 %;
+#: * six-step, average, 50 us (one interval per 20 kHz period): speed and peak current
+#:   within 0.01 %, torque ripple within 0.3 %;
+#: * FOC, both fidelities, 50 us: the back-EMF is frozen once per window of at most
+#:   dt_max; speed within 0.02 %, loaded peak current and ripple within 0.2 %, closed-loop
+#:   f1 and f2 within 0.13 %.  The largest difference is at no load, 12 V: about 1.5 mA
+#:   of peak current both ways, which is 0.5 % of the switching peak current but 7 % of
+#:   the tiny ripple-free current of the averaged model.
+#:
+#: Always capped at the electrical time constant Ls/R.
+DT_MAX_DEFAULT = {
+    ("six-step", "switching"): 25e-6,
+    ("six-step", "average"): 50e-6,
+    ("foc", "switching"): 50e-6,
+    ("foc", "average"): 50e-6,
+}
+
+
 @dataclass(frozen=True)
 class SimCfg:
     """Settings of the simulation kernel (not physics).
@@ -204,16 +228,18 @@ class SimCfg:
     fidelity : str
         ``"switching"`` (every PWM edge resolved exactly) or ``"average"``
         (duty-cycle-averaged leg voltages).
-    dt_max : float
+    dt_max : float or None
         Longest sub-interval over which the back-EMF is frozen (s); intervals between
         events (PWM edges, commutations, diode turn-off) longer than this are split.
-        Must not exceed the electrical time constant Ls/R.
+        Must not exceed the electrical time constant Ls/R.  ``None`` (default) takes
+        :data:`DT_MAX_DEFAULT` for the scheme and fidelity (25 us for six-step switching,
+        50 us otherwise); see :meth:`step`.
     t_res : float
         Event resolution (s): events closer than this are merged.
     """
 
     fidelity: str = "switching"
-    dt_max: float = 25e-6
+    dt_max: float | None = None
     t_res: float = 1e-9
 
     def __post_init__(self):
@@ -221,12 +247,20 @@ class SimCfg:
             raise ParameterError(
                 f"SimCfg.fidelity = {self.fidelity!r}: allowed are 'switching', 'average'"
             )
-        _check_real("SimCfg", "dt_max", self.dt_max, lo=0.0, why="s")
+        if self.dt_max is not None:
+            _check_real("SimCfg", "dt_max", self.dt_max, lo=0.0, why="s, or None for the default")
         _check_real("SimCfg", "t_res", self.t_res, lo=0.0, hi=1e-6, why="s")
+
+    def step(self, scheme: str, motor: MotorPars) -> float:
+        """The interval cap (s) the kernel uses for ``scheme`` on ``motor``: ``dt_max`` when
+        given, else :data:`DT_MAX_DEFAULT` capped at Ls/R."""
+        if self.dt_max is not None:
+            return float(self.dt_max)
+        return min(DT_MAX_DEFAULT[(scheme, self.fidelity)], motor.tau_e)
 
     def check_against(self, motor: MotorPars, drive: DrivePars) -> None:
         """Refuse an integration step that cannot resolve the PWM or the electrics."""
-        if self.dt_max > motor.tau_e:
+        if self.dt_max is not None and self.dt_max > motor.tau_e:
             raise ParameterError(
                 f"SimCfg.dt_max = {self.dt_max:g} s: must not exceed the electrical time "
                 f"constant Ls/R = {motor.tau_e:g} s (the back-EMF is frozen over dt_max)"

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from bldc_course import DrivePars, MotorPars, ParameterError, SimCfg
+from bldc_course import params
 from bldc_course.plant import back_emf_shape, emf_shape, hall_sector
 from bldc_course.simulate import run_open_loop
 
@@ -170,14 +171,37 @@ def test_average_disagrees_at_light_load():
     assert sw.stats["speed_mean"] > 3 * av.stats["speed_mean"]
 
 
-@pytest.mark.parametrize("duty, TL", [(0.6, 0.02), (0.15, 0.0)])
-def test_refining_the_integration_changes_little(duty, TL):
-    kw = dict(duty=duty, duration=0.3, load_torque=TL)
-    h = SimCfg().dt_max
-    a = run_open_loop("six-step", cfg=SimCfg(dt_max=h), **kw).stats
-    b = run_open_loop("six-step", cfg=SimCfg(dt_max=h / 4), **kw).stats
+@pytest.mark.parametrize(
+    "scheme, fidelity, command, TL",
+    [
+        ("six-step", "switching", 0.6, 0.02),
+        ("six-step", "switching", 0.15, 0.0),
+        ("six-step", "average", 0.6, 0.02),
+        ("six-step", "average", 0.15, 0.0),
+        ("foc", "switching", 5.0, 0.02),
+        ("foc", "average", 5.0, 0.02),
+    ],
+)
+def test_refining_the_integration_changes_little(scheme, fidelity, command, TL):
+    """The default interval cap of every scheme and fidelity against a 4x finer one."""
+    if scheme == "six-step":
+        kw = dict(duty=command)
+    else:
+        kw = dict(v_dq=(0.0, command))
+    kw.update(duration=0.3, load_torque=TL)
+    h = SimCfg(fidelity=fidelity).step(scheme, MotorPars())
+    assert h == params.DT_MAX_DEFAULT[(scheme, fidelity)]
+    a = run_open_loop(scheme, cfg=SimCfg(fidelity=fidelity), **kw).stats
+    b = run_open_loop(scheme, cfg=SimCfg(fidelity=fidelity, dt_max=h / 4), **kw).stats
     for key in ("speed_mean", "current_peak", "torque_ripple"):
         assert a[key] == pytest.approx(b[key], rel=5e-3), key
+
+
+def test_default_step_is_capped_at_the_electrical_time_constant():
+    fast = MotorPars(Ls=MotorPars().R * 20e-6)  # Ls/R = 20 us, below every default
+    assert SimCfg().step("foc", fast) == pytest.approx(20e-6)
+    assert SimCfg(dt_max=5e-6).step("foc", fast) == 5e-6
+    run_open_loop("foc", v_dq=(0.0, 2.0), duration=0.005, motor=fast)  # not refused
 
 
 def test_torque_ripple_independent_of_output_rate():
