@@ -13,8 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from bldc_course import DrivePars, MotorPars, ParameterError, SimCfg
-from bldc_course import params
+from bldc_course import DrivePars, MotorPars, ParameterError, SimCfg, params
 from bldc_course.plant import back_emf_shape, emf_shape, hall_sector
 from bldc_course.simulate import run_open_loop
 
