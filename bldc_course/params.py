@@ -199,9 +199,13 @@ class DrivePars:
 #: convergence study against a 4x and an 8x finer cap (0.3 s open loop at duties
 #: 0.15-1.0 and vq = 2-12 V, and the closed loop on the default trajectory):
 #:
-#: * six-step, switching, 25 us: at 50 us the light-load (discontinuous-conduction) peak
-#:   current moves by 1.7 % and the duty-0.3 torque ripple by 1.6 %; at 25 us all stay
-#:   within 0.3 %;
+#: * six-step, switching, 25 us: a longer cap leaves the off-time of a low duty in one
+#:   interval (duty 0.3: 35 us), and the speed the back-EMF is frozen at is predicted
+#:   from the acceleration at its start while the torque falls through it.  At duty 0.3,
+#:   0.01 N m and 50 us the mean speed is 0.3 % low and the torque ripple 1.5 % high; with
+#:   the mid-interval speed corrected by the torque at h/2 (an extra solve per interval,
+#:   which costs what splitting saves) 50 us agrees with 3 us to 0.01 %.  At 25 us all
+#:   stay within 0.3 % (peak current at light load, a maximum over events, within 0.5 %);
 #: * six-step, average, 50 us (one interval per 20 kHz period): speed and peak current
 #:   within 0.01 %, torque ripple within 0.3 %;
 #: * FOC, both fidelities, 50 us: the back-EMF is frozen once per window of at most
