@@ -108,21 +108,21 @@ def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, p, 
 
     d/q currents and the Hall sector are computed from these after the run.
     """
-    out[n, CH_IA] = i0
-    out[n, CH_IB] = i1
-    out[n, CH_IC] = i2
-    out[n, CH_W] = w
-    out[n, CH_TH] = th / p
-    out[n, CH_TE] = te
-    out[n, CH_TEM] = binte / dtout
-    out[n, CH_TE2] = binte2 / dtout
-    out[n, CH_VA] = va
-    out[n, CH_VB] = vb
-    out[n, CH_VC] = vc
-    out[n, CH_REF] = cs[8]
-    out[n, CH_WREF] = cs[6]
-    out[n, CH_CMD] = cs[9]
-    out[n, CH_IQREF] = cs[7]
+    out[CH_IA, n] = i0
+    out[CH_IB, n] = i1
+    out[CH_IC, n] = i2
+    out[CH_W, n] = w
+    out[CH_TH, n] = th / p
+    out[CH_TE, n] = te
+    out[CH_TEM, n] = binte / dtout
+    out[CH_TE2, n] = binte2 / dtout
+    out[CH_VA, n] = va
+    out[CH_VB, n] = vb
+    out[CH_VC, n] = vc
+    out[CH_REF, n] = cs[8]
+    out[CH_WREF, n] = cs[6]
+    out[CH_CMD, n] = cs[9]
+    out[CH_IQREF, n] = cs[7]
 
 
 @jit
@@ -141,8 +141,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         Load torque per control period (N m).
     ref : float64[n_periods]
         Position reference per control period (mechanical rad).
-    out : float64[n_out, N_CH]
-        Output samples at times ``n * P[P_DTOUT]``, written in place.
+    out : float64[N_CH, n_out]
+        Output samples at times ``n * P[P_DTOUT]``, written in place, one row per channel
+        (each series is then a contiguous array for the numpy code that reads it).
     en : float64[N_E], st : float64[N_S]
         Energies and statistics, written in place.
 
@@ -184,7 +185,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     inv_J = 1.0 / J
     inv_p = 1.0 / p
     inv_den = 1.0 / (beta - lam)
-    nmax = out.shape[0]
+    nmax = out.shape[1]
     # state: phase currents (A), speed (rad/s), electrical angle (rad), time (s)
     i0 = 0.0
     i1 = 0.0
@@ -559,21 +560,21 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     if not locked:
                         wsmp, wis = _mech(w, s, beta, lam, inv_den, A0, C0, Es)
                     # the sample (as _record, written out: no call on the hot path)
-                    out[nout, CH_IA] = a0 + b0 * Es
-                    out[nout, CH_IB] = a1 + b1 * Es
-                    out[nout, CH_IC] = a2 + b2 * Es
-                    out[nout, CH_W] = wsmp
-                    out[nout, CH_TH] = (th + p * wis) * inv_p
-                    out[nout, CH_TE] = ti + dT * Es
-                    out[nout, CH_TEM] = binacc[0] / dtout
-                    out[nout, CH_TE2] = binacc[1] / dtout
-                    out[nout, CH_VA] = v0 if n0 == 1 else e0 + vn
-                    out[nout, CH_VB] = v1 if n1 == 1 else e1 + vn
-                    out[nout, CH_VC] = v2 if n2 == 1 else e2 + vn
-                    out[nout, CH_REF] = cs[8]
-                    out[nout, CH_WREF] = cs[6]
-                    out[nout, CH_CMD] = cs[9]
-                    out[nout, CH_IQREF] = cs[7]
+                    out[CH_IA, nout] = a0 + b0 * Es
+                    out[CH_IB, nout] = a1 + b1 * Es
+                    out[CH_IC, nout] = a2 + b2 * Es
+                    out[CH_W, nout] = wsmp
+                    out[CH_TH, nout] = (th + p * wis) * inv_p
+                    out[CH_TE, nout] = ti + dT * Es
+                    out[CH_TEM, nout] = binacc[0] / dtout
+                    out[CH_TE2, nout] = binacc[1] / dtout
+                    out[CH_VA, nout] = v0 if n0 == 1 else e0 + vn
+                    out[CH_VB, nout] = v1 if n1 == 1 else e1 + vn
+                    out[CH_VC, nout] = v2 if n2 == 1 else e2 + vn
+                    out[CH_REF, nout] = cs[8]
+                    out[CH_WREF, nout] = cs[6]
+                    out[CH_CMD, nout] = cs[9]
+                    out[CH_IQREF, nout] = cs[7]
                     binacc[0] = 0.0
                     binacc[1] = 0.0
                     s_prev = s
@@ -654,9 +655,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
             cmd[j] = cmd_next[j]
     # a failed run: hold the last sample to the end so every array stays finite
     if nout > 0:
-        for n in range(nout, out.shape[0]):
-            for ch in range(N_CH):
-                out[n, ch] = out[nout - 1, ch]
+        for ch in range(N_CH):
+            for n in range(nout, out.shape[1]):
+                out[ch, n] = out[ch, nout - 1]
     en[E_DC] = acc_dc
     en[E_CU] = acc_cu
     en[E_AIR] = acc_air

@@ -8,6 +8,7 @@ reference figures.  Closed-loop simulation (cascaded position control) is
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -218,11 +219,36 @@ def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0
     return P
 
 
+@functools.lru_cache(maxsize=16)
+def _sampled_cached(trajectory, n_per, T):
+    tk = np.arange(n_per) * T
+    ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
+    TL = np.ascontiguousarray(trajectory.load_torque(tk), dtype=float)
+    return ref, TL, float(trajectory.reference(np.array([0.0]))[0])
+
+
+def _sampled(trajectory, n_per, T):
+    """The trajectory at the control instants ``k T``: (reference (rad), load torque
+    (N m), reference at t = 0).
+
+    Kept for the last few (trajectory, n, T) when ``trajectory`` is a (frozen)
+    :class:`~bldc_course.trajectory.Trajectory`: a tuning run simulates the same one
+    thousands of times. The arrays only go to the kernel, which reads them.
+    """
+    from .trajectory import Trajectory
+
+    if type(trajectory) is Trajectory:  # frozen and compared by value: safe to key on
+        return _sampled_cached(trajectory, n_per, T)
+    return _sampled_cached.__wrapped__(trajectory, n_per, T)
+
+
 def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     """Call the compiled kernel; returns (out, energy, stats) arrays, batch-shaped."""
     gains = np.ascontiguousarray(np.atleast_2d(np.asarray(gains, dtype=float)))
     nc = gains.shape[0]
-    out = np.empty((nc, n_out, K.N_CH))  # the kernel writes every sample
+    # channel-major: each series is a contiguous row for the numpy code that reads it;
+    # the kernel writes every sample of its channels
+    out = np.empty((nc, K.N_CH, n_out))
     en = np.zeros((nc, K.N_E))
     st = np.zeros((nc, K.N_S))
     # one compiled path for every batch size, so a row of a batch equals the same gains
@@ -236,7 +262,7 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     dt_out = P[K.P_DTOUT]
     t = np.arange(n_out) * dt_out
     series = Series(
-        {name: out[:, :, k] for k, name in enumerate(K.CHANNELS) if name not in Series.DERIVED},
+        {name: out[:, k] for k, name in enumerate(K.CHANNELS) if name not in Series.DERIVED},
         pole_pairs=int(P[K.P_P]),
     )
     # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque is
@@ -783,11 +809,10 @@ def simulate(
             f"duration = {duration!r} s, dt_out = {dt_out!r} s: the torque objective f2 "
             f"cannot be formed: {err}"
         ) from None
+    ref, TL0, theta0 = _sampled(trajectory, n_per, T)
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
-                theta0=float(trajectory.reference(np.array([0.0]))[0]))  # fmt: skip
-    tk = np.arange(n_per) * T
-    ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
-    TL = np.ascontiguousarray(trajectory.load_torque(tk) + float(load_torque), dtype=float)
+                theta0=theta0)  # fmt: skip
+    TL = TL0 + float(load_torque)  # a new array: the cached one stays as sampled
     cpar = _closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
     out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
     settings = {

@@ -152,6 +152,25 @@ def test_same_seed_same_objectives_to_the_bit():
     assert not np.array_equal(a["iae"], c["iae"])
 
 
+def test_sampled_trajectory_cache_keeps_the_samples():
+    """simulate keeps the sampled trajectory for the next call (tuning repeats it): a
+    constant load added on one call must not leak into the cached samples, and an equal
+    trajectory built anew gives the same run."""
+    from bldc_course.simulate import _sampled_cached, default_trajectory
+
+    tr = default_trajectory(seed=2, duration=0.3)
+    g = [300.0, 1000.0, 0.0]
+    plain = simulate("six-step", position_gains=g, trajectory=tr)
+    loaded = simulate("six-step", position_gains=g, trajectory=tr, load_torque=0.01)
+    again = simulate("six-step", position_gains=g, trajectory=default_trajectory(2, 0.3))
+    _sampled_cached.cache_clear()
+    fresh = simulate("six-step", position_gains=g, trajectory=tr)
+    assert loaded.objectives["iae"] != plain.objectives["iae"]
+    for r in (again, fresh):
+        assert r.objectives["iae"] == plain.objectives["iae"]
+        assert r.objectives["thd"] == plain.objectives["thd"]
+
+
 def test_batch_equals_single_closed_loop():
     g = np.array([[300.0, 1000.0, 0.0], [100.0, 0.0, 0.02], [50.0, 100.0, 0.0]])
     batch = simulate("foc", position_gains=g)
