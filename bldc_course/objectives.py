@@ -24,6 +24,8 @@ import warnings
 
 import numpy as np
 
+from ._jit import jit
+
 __all__ = [
     "torque_band_energies",
     "move_metrics",
@@ -141,15 +143,30 @@ def iae(t, reference, measured):
         )
     with np.errstate(invalid="ignore", over="ignore"):
         e = r - m
-        a0, a1 = np.abs(e[..., :-1]), np.abs(e[..., 1:])
-        same = np.sign(e[..., :-1]) * np.sign(e[..., 1:]) >= 0
-        s = a0 + a1
-        # across a zero crossing the two triangles have area (a0^2 + a1^2) / (2 (a0 + a1)) dt
-        cross = np.divide(a0 * a0 + a1 * a1, 2.0 * s, out=np.full_like(s, np.nan), where=s > 0)
-        area = np.where(same, 0.5 * s, cross) * dt
-        out = np.sum(area, axis=-1)
-    if out.ndim == 0:
-        return float(out)
+    if e.ndim == 1:
+        return float(_iae_rows(dt, e.reshape(1, -1))[0])
+    return _iae_rows(dt, np.ascontiguousarray(e))
+
+
+@jit
+def _iae_rows(dt, e):
+    """The integral of |e| per row of ``e`` (k, n) over intervals ``dt`` (n - 1,), with e
+    linear between samples (compiled: one pass instead of a dozen array operations)."""
+    out = np.empty(e.shape[0])
+    for j in range(e.shape[0]):
+        acc = 0.0
+        for i in range(e.shape[1] - 1):
+            x0 = e[j, i]
+            x1 = e[j, i + 1]
+            a0 = abs(x0)
+            a1 = abs(x1)
+            if (x0 < 0.0 < x1) or (x1 < 0.0 < x0):
+                # across a zero crossing the two triangles have area
+                # (a0^2 + a1^2) / (2 (a0 + a1)) dt
+                acc += (a0 * a0 + a1 * a1) / (2.0 * (a0 + a1)) * dt[i]
+            else:  # no sign change (a zero sample included): trapezoid; NaN stays NaN
+                acc += 0.5 * (a0 + a1) * dt[i]
+        out[j] = acc
     return out
 
 
@@ -371,38 +388,36 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     k_cut = math.floor(f_cut * n / fs + 1e-9)  # highest bin index in the low band
     with np.errstate(invalid="ignore", over="ignore"):
         if torque_sq is None:
-            intra = np.zeros(x.shape[:-1])
+            xc = x - np.mean(x, axis=-1, keepdims=True)
+            total = np.sum(x * x, axis=-1) / fs  # with DC: the scale of rounding
+            E = _bin_energies(xc, n, fs)
+            e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
+            e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
         else:
             sq = np.asarray(torque_sq, dtype=float)
             if sq.shape != x.shape:
                 raise ValueError(
                     f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
                 )
-            var = sq - x * x
-            tol = 1e-9 * np.maximum(np.abs(sq), x * x)
-            bad = var < -tol
-            if np.any(bad):
-                j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+            x2 = np.ascontiguousarray(x.reshape(-1, n))
+            mean, s_x2, s_xc2, s_var, bad = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
+            if np.any(bad >= 0):
+                j = int(np.argmax(bad >= 0))
+                idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
                 raise ValueError(
-                    f"torque_sq{list(j)} = {sq[j]!r} < torque{list(j)}**2 = {x[j] ** 2!r}: a "
-                    "bin mean of torque^2 cannot be below the square of the bin mean"
+                    f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
+                    f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
+                    "square of the bin mean"
                 )
-            intra = np.sum(np.maximum(var, 0.0), axis=-1) / fs
-        total = np.sum(x * x, axis=-1) / fs + intra  # with DC: the scale of rounding
-        xc = x - np.mean(x, axis=-1, keepdims=True)
-        X = np.fft.rfft(xc, axis=-1)
-        w = np.full(X.shape[-1], 2.0)
-        w[0] = 1.0
-        if n % 2 == 0:
-            w[-1] = 1.0
-        E = w * (X.real**2 + X.imag**2) / (n * fs)  # energy per bin (N^2 m^2 s)
-        if torque_sq is None:
-            e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
-            e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
-        else:
+            shape = x.shape[:-1]
+            intra = (s_var / fs).reshape(shape)
+            total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
+            xc = x2 - mean[:, None]
+            # only the low band is needed: the high band is the rest of the AC energy
+            E = _bin_energies(xc, n, fs)[:, : k_cut + 1].reshape(shape + (k_cut + 1,))
             box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2  # |H(f_k)|^2 of the bin mean
             e_low = np.sum(E[..., 1 : k_cut + 1] / box, axis=-1)
-            e_ac = np.sum(xc * xc, axis=-1) / fs + intra
+            e_ac = (s_xc2 / fs).reshape(shape) + intra
             e_high = np.maximum(e_ac - e_low, 0.0)
         silent = e_low <= _REL_ENERGY_FLOOR * total
         ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
@@ -411,6 +426,55 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     if out.ndim == 0:
         return float(out)
     return out
+
+
+def _bin_energies(xc, n, fs):
+    """One-sided energy per DFT bin (N^2 m^2 s) of the rows of ``xc``, scaled by Parseval so
+    that the bins add up to ``sum(xc^2) / fs``."""
+    X = np.fft.rfft(xc, axis=-1)
+    w = np.full(X.shape[-1], 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0
+    return w * (X.real**2 + X.imag**2) / (n * fs)
+
+
+@jit
+def _bin_sums(x, sq):
+    """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n): the
+    mean, ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
+    energy times fs) and the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
+    the larger (-1 if none). Compiled: two passes instead of a dozen array operations."""
+    k, n = x.shape
+    mean = np.empty(k)
+    s_x2 = np.empty(k)
+    s_xc2 = np.empty(k)
+    s_var = np.empty(k)
+    bad = np.full(k, -1, dtype=np.int64)
+    for j in range(k):
+        sx = 0.0
+        sxx = 0.0
+        sv = 0.0
+        for i in range(n):
+            xi = x[j, i]
+            x2 = xi * xi
+            sx += xi
+            sxx += x2
+            var = sq[j, i] - x2
+            if var < -1e-9 * max(abs(sq[j, i]), x2) and bad[j] < 0:
+                bad[j] = i
+            if var > 0.0:
+                sv += var
+        m = sx / n
+        sc = 0.0
+        for i in range(n):
+            d = x[j, i] - m
+            sc += d * d
+        mean[j] = m
+        s_x2[j] = sxx
+        s_xc2[j] = sc
+        s_var[j] = sv
+    return mean, s_x2, s_xc2, s_var, bad
 
 
 # --- failed candidates ------------------------------------------------------------------
