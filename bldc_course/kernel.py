@@ -360,6 +360,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         freeze_win = scheme == SCHEME_FOC and fid == 0 and not hall_events
         win = -1
         pfa = pfb = pfc = 0.0
+        pe0 = pe1 = pe2 = pes = 0.0
         pwm_ = 0.0
         hE = 0.0
         for j in range(nsub):
@@ -376,6 +377,11 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     sm = k * T + (wj + 0.5) * t_win - t
                     pwm_ = w + sm * acc
                     pfa, pfb, pfc = emf_shape(th + p * sm * (w + 0.5 * sm * acc), shape)
+                    # the window's back-EMF (V) and its share of the star point
+                    pe0 = ke * pwm_ * pfa
+                    pe1 = ke * pwm_ * pfb
+                    pe2 = ke * pwm_ * pfc
+                    pes = (pe0 + pe1 + pe2) * _ONE_THIRD
             while True:
                 rem = t_end - t
                 if rem <= tres:
@@ -419,36 +425,29 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 if freeze_win:
                     # FOC: every leg driven, no events; one freeze per window
                     h = rem
-                    wm = pwm_
                     fa = pfa
                     fb = pfb
                     fc = pfc
-                    e0 = ke * wm * fa
-                    e1 = ke * wm * fb
-                    e2 = ke * wm * fc
+                    e0 = pe0
+                    e1 = pe1
+                    e2 = pe2
                     n0 = n1 = n2 = 1
                     v0 = cv0
                     v1 = cv1
                     v2 = cv2
-                    vn = (v0 + v1 + v2 - e0 - e1 - e2) * _ONE_THIRD
+                    vn = (v0 + v1 + v2) * _ONE_THIRD - pes
                     u0 = v0 - vn - e0
                     u1 = v1 - vn - e1
                     u2 = v2 - vn - e2
                     Eh = -1.0
                 else:
                     for _pass in range(2):
-                        if freeze_win:
-                            wm = pwm_
-                            fa = pfa
-                            fb = pfb
-                            fc = pfc
+                        wm = w + 0.5 * h * acc
+                        thf = th + p * h * (0.5 * w + 0.125 * h * acc)
+                        if six_trap:  # linear inside the sector the legs were set for
+                            fa, fb, fc = trap_in_sector(thf, sec_m, sector)
                         else:
-                            wm = w + 0.5 * h * acc
-                            thf = th + p * h * (0.5 * w + 0.125 * h * acc)
-                            if six_trap:  # linear inside the sector the legs were set for
-                                fa, fb, fc = trap_in_sector(thf, sec_m, sector)
-                            else:
-                                fa, fb, fc = emf_shape(thf, shape)
+                            fa, fb, fc = emf_shape(thf, shape)
                         e0 = ke * wm * fa
                         e1 = ke * wm * fb
                         e2 = ke * wm * fc
