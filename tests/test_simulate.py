@@ -306,3 +306,13 @@ def test_pwm_frequency_the_step_cannot_resolve():
 def test_bad_simulation_input_is_refused(kw, word):
     with pytest.raises(ParameterError, match=word):
         run_open_loop("six-step", **{"duration": 0.01, **kw})
+
+
+def test_inlined_one_minus_exp_is_expm1_to_rounding():
+    """The kernel's inlined series for 1 - exp(-h/tau) against libm, over its range and the
+    libm fallback beyond it."""
+    from bldc_course.kernel import _one_minus_exp
+
+    for y in np.concatenate([np.linspace(1e-12, 0.35, 2001), [0.3500001, 0.6, 1.0]]):
+        ref = -math.expm1(-y)
+        assert abs(_one_minus_exp(y) - ref) <= 4.5e-16 * ref, y
