@@ -610,11 +610,16 @@ display(Markdown("\n".join(rows)))
 # %% [markdown]
 # What the full run shows, and why:
 #
-# 1. **Lower torque distortion.** On f2 over the whole front, *refuted*: the six-step
-#    front reaches a lower f2 than FOC's. But its low-f2 end is made of slow, ringing
-#    solutions that raise the *demanded* energy below 50 Hz (lecture 4), not of smoother
-#    ones. At comparable tracking (the f1 range both fronts cover) FOC's best f2 is lower,
-#    and at equal gains FOC's f2 is lower everywhere in the sweep. On the ripple itself
+# 1. **Lower torque distortion.** Over the whole front, *not decidable from one run*
+#    (the table gives this run's answer). Which front reaches the lower f2 is decided by
+#    where one NSGA-II run of 10 x 30 happens to search, not by the drive: two runs on
+#    models that differ by 0.1 % in f2 (FOC's back-EMF frozen per 25 us or per 50 us
+#    window) gave FOC's lowest f2 as 2.96 and as 1.96 (low `kp`, `kd` about 0.3), and
+#    the six-step front's 2.74 lies between them. What holds in both runs is the
+#    comparison at comparable tracking (the f1 range both fronts cover) and at equal
+#    gains (the sweep above): there FOC's f2 is lower. Six-step's low-f2 end is made of
+#    slow, ringing solutions that raise the *demanded* energy below 50 Hz (lecture 4),
+#    not of smoother ones. On the ripple itself
 #    (cruising under load) the answer depends on the motor: on the paper's trapezoidal-EMF
 #    motor FOC's 6th-harmonic ripple is about as large as six-step's commutation ripple;
 #    on the sinusoidal-EMF motor FOC has two to three times less ripple than six-step.
@@ -626,12 +631,11 @@ display(Markdown("\n".join(rows)))
 #    fraction of a per cent, whose sign changes with the speed PI under the position loop
 #    (refined or linear design). With `w_max = 100 rad/s` the IAE measures the speed
 #    limit, not the scheme.
-# 3. **Broader front.** *Refuted*: FOC's front is the narrower in f1 and in f2. FOC's f2
-#    has a floor near 2.6 (the `kp` sweep above has a minimum there); six-step continues
-#    to lower f2 with slow, badly damped gains, which f2 rewards. FOC does offer the
-#    cheaper trade-off: its f2 falls by more than a quarter for an IAE cost below 1 %,
-#    in the spirit of the paper's remark that balanced solutions are "more readily
-#    attainable".
+# 3. **Broader front.** *Not decidable from one run*, for the reason of point 1: the
+#    breadth of a 300-evaluation front in f2 is set by how far the search got towards
+#    low `kp`. FOC does offer the cheaper trade-off in both runs: its f2 falls by more
+#    than a quarter for an IAE cost below 1 %, in the spirit of the paper's remark that
+#    balanced solutions are "more readily attainable".
 # 4. **Zero steady-state error of the chosen FOC solutions.** *Confirmed*: integral
 #    action and a well-damped loop end every hold within a micro-radian.
 # 5. **Fig. 11: FOC ripple higher, more irregular and persistent.** Here the paper
@@ -648,14 +652,16 @@ display(Markdown("\n".join(rows)))
 
 # %%
 # Checks of the verdicts (full run; under the test switch the 4-generation fronts are not
-# converged, and front-shape verdicts need converged fronts).
+# converged). Which front reaches the lower f2, and which is broader, are left to the
+# table: they change between NSGA-II runs (point 1).
 if not QUICK:
-    assert F6[:, 1].min() < Ff[:, 1].min()  # six-step reaches the lower f2 ...
-    assert att_paper > 0.5  # ... but FOC is lower at comparable tracking
+    assert att_paper > 0.5  # FOC is lower at comparable tracking
     assert abs(Ff[:, 0].min() / F6[:, 0].min() - 1) < 0.01  # position control: a tie
     assert max(Ff[:, 0].min(), F6[:, 0].min()) <= 1.05 * iae_floor  # near the floor
-    assert sp6[0] > spf[0] and sp6[1] > spf[1]  # the six-step front is the broader one
     assert met_six[2, 1] > met_six[0, 1]  # the six-step min-f2 solution rings
+    # FOC's cheaper trade-off: f2 falls by more than a quarter within 1 % of its best f1
+    near = Ff[:, 0] <= 1.01 * Ff[:, 0].min()
+    assert Ff[near, 1].min() < 0.75 * Ff[np.argmin(Ff[:, 0]), 1]
 # Checks that hold for any front: the fronts respect the floor; FOC's chosen solutions
 # have zero steady-state error.
 for key in order:
@@ -781,8 +787,10 @@ panel
 #   harmonic is about as large as six-step's commutation ripple, and the f2 measure,
 #   dominated by the motion's pulses, hardly shows either. "Better position control"
 #   cannot be decided: the speed limit sets f1, and the schemes differ by less than 1 %,
-#   with a sign that follows the speed PI. FOC's front is not broader. FOC's chosen
-#   solutions do end with zero steady-state error.
+#   with a sign that follows the speed PI. Which front is broader, and which reaches the
+#   lower f2, changes from one NSGA-II run of the paper's size to the next; at comparable
+#   tracking FOC's f2 is the lower. FOC's chosen solutions do end with zero steady-state
+#   error.
 # * The chosen gains are robust in f1 to +-20 % parameter errors and reject a load step;
 #   f2 is the fragile objective.
 #
