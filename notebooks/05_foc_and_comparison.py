@@ -669,6 +669,51 @@ for key in order:
 assert np.all(res_foc.objectives["final_error"] < 1e-4)
 
 # %% [markdown]
+# ### How much of a front is the seed?
+#
+# Points 1 and 3 say that one run of the paper's size cannot decide the front-shape
+# claims. The evidence: the same search, the same model, five more seeds of the random
+# generator. Each row is one complete NSGA-II run of 10 x 30 (about a second).
+
+# %%
+SEEDS = (1, 2) if QUICK else (1, 2, 3, 4, 5)
+seed_rows = {}
+for key, name, scheme in (("six-step", "six-step", "six-step"), ("FOC", "foc", "foc")):
+    Fs = [runs[key].F]
+    for sd in SEEDS:
+        r, _ = tuned(f"{name}-seed{sd}", scheme, pop_size=POP, n_gen=N_GEN, seed=sd)
+        Fs.append(r.F)
+    seed_rows[key] = np.array(
+        [(F[:, 0].min(), F[:, 1].min(), 100 * spread(F)[0], spread(F)[1]) for F in Fs]
+    )
+lines = ["| scheme | seed | min f1 (rad s) | min f2 (-) | f1 spread (%) | f2 range (-) |"]
+lines.append("|---|---|---|---|---|---|")
+for key, tab in seed_rows.items():
+    for sd, row in zip((SEED,) + SEEDS, tab, strict=True):
+        f1, f2, sp1, sp2 = row
+        lines.append(f"| {key} | {sd} | {f1:.5f} | {f2:.3f} | {sp1:.2f} | {sp2:.2f} |")
+display(Markdown("\n".join(lines)))
+
+# %% [markdown]
+# The best f1 of a scheme is the same in every run to a few parts in 10^4: the search
+# finds the speed-limited floor every time. The low-f2 end is not: whether a run reaches
+# the slow, low-`kp` solutions decides its lowest f2 and its breadth, and that changes
+# from seed to seed by more than the difference between the schemes in any one run. To
+# test the paper's front-shape claims one would compare distributions over seeds, or
+# run the search long enough to converge; a single front of 300 evaluations, as in the
+# paper, shows one draw.
+
+# %%
+# Checks: the best f1 is reproducible across seeds; the lowest f2 is not, and its spread
+# over seeds exceeds the gap between the schemes in the seed-0 runs.
+for key, tab in seed_rows.items():
+    assert np.all(np.isfinite(tab)), key
+    if not QUICK:
+        assert np.ptp(tab[:, 0]) < 1e-3 * tab[:, 0].min(), key
+        gap = abs(seed_rows["six-step"][0, 1] - seed_rows["FOC"][0, 1])
+        assert np.ptp(tab[:, 1]) > gap, key
+
+# %% [markdown]
 # ## 8. Robustness of the chosen solutions
 #
 # Gains tuned on a nominal model meet a real motor. Two tests for the boundary and knee
