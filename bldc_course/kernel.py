@@ -27,7 +27,7 @@ import numpy as np
 from . import control as ctl
 from ._jit import jit, jit_inline, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import emf_shape, hall_count, phi1, phi2, trap_in_sector
+from .plant import emf_shape, hall_count, phi1, phi2, sector_start, trap_in_sector
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -500,10 +500,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                                         evx = xx
                         if hall_events and direction != 0.0 and not locked:
                             if direction > 0.0:
-                                thb = math.pi / 6.0 + (m0 + 1.0) * (math.pi / 3.0)
+                                thb = sector_start(m0 + 1.0)
                                 dist = thb - th
                             else:
-                                thb = math.pi / 6.0 + m0 * (math.pi / 3.0)
+                                thb = sector_start(m0)
                                 dist = th - thb
                             pw = p * w * direction
                             pa = p * acc * direction

@@ -44,6 +44,7 @@ __all__ = [
     "hall_sector",
     "phi1",
     "phi2",
+    "sector_start",
     "trap_in_sector",
 ]
 
@@ -90,6 +91,16 @@ def emf_shape(theta_e, shape):
     return _trap(x), _trap(xb), _trap(xc)
 
 
+def _sector_start(m):
+    """Electrical angle (rad) of the Hall boundary ``pi/6 + m pi/3`` where sector count
+    ``m`` (from :func:`hall_count`) starts; sector ``m`` ends at ``sector_start(m + 1)``."""
+    return math.pi / 6.0 + m * (math.pi / 3.0)
+
+
+# compiled for the kernel; the plain function builds the sector tables at import
+sector_start = jit_inline(_sector_start)
+
+
 def _sector_tables():
     """Trapezoid shapes inside each Hall sector: ``f_x = F0 + S (theta_e - theta_s)``.
 
@@ -100,9 +111,8 @@ def _sector_tables():
     """
     F0, S = [], []
     for k in range(6):
-        start = math.pi / 6.0 + k * math.pi / 3.0
-        f0 = back_emf_shape(start + 1e-9)
-        f1 = back_emf_shape(start + math.pi / 3.0 - 1e-9)
+        f0 = back_emf_shape(_sector_start(k) + 1e-9)
+        f1 = back_emf_shape(_sector_start(k + 1) - 1e-9)
         for x in range(3):
             F0.append(float(round(f0[x])))
             S.append(float(round((f1[x] - f0[x]) / 2.0)) * _K)
@@ -112,12 +122,12 @@ def _sector_tables():
 @jit_inline
 def trap_in_sector(theta_e, m, sector):
     """Trapezoidal (f_a, f_b, f_c) at ``theta_e`` (rad) in Hall sector ``sector`` (0..5),
-    whose start is the boundary ``pi/6 + m pi/3`` (``m`` from :func:`hall_count`).
+    which starts at :func:`sector_start` ``(m)`` (``m`` from :func:`hall_count`).
 
     The same values as :func:`emf_shape` (to round-off) without wrapping or branches:
     the six-step kernel knows the sector and evaluates this on every interval.
     """
-    dx = theta_e - (math.pi / 6.0 + m * (math.pi / 3.0))
+    dx = theta_e - sector_start(m)
     j = 3 * sector
     return (
         _TRAP_F0[j] + _TRAP_S[j] * dx,

@@ -38,12 +38,12 @@ def test_kernel_shape_equals_vectorised_shape():
 def test_trapezoid_in_sector_equals_kernel_shape():
     """The six-step kernel's per-sector linear trapezoid (no wrapping, no branches) gives
     emf_shape's values in every sector, both directions, many turns either side of 0."""
-    from bldc_course.plant import _3_PI, trap_in_sector
+    from bldc_course.plant import hall_count, trap_in_sector
 
     rng = np.random.default_rng(5)
     for th in rng.uniform(-60.0, 60.0, 3000):
         for direction in (1.0, -1.0):
-            m = math.floor((th - math.pi / 6.0) * _3_PI + 1e-7 * direction)
+            m = hall_count(th, direction)
             assert int(m) % 6 == hall_sector(th, direction)
             got = trap_in_sector(th, m, int(m) % 6)
             np.testing.assert_allclose(got, emf_shape(th, 0), rtol=0, atol=1e-13)
