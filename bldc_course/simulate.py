@@ -224,12 +224,12 @@ def _sampled_cached(trajectory, n_per, T):
     tk = np.arange(n_per) * T
     ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
     TL = np.ascontiguousarray(trajectory.load_torque(tk), dtype=float)
-    return ref, TL, float(trajectory.reference(np.array([0.0]))[0])
+    return ref, TL
 
 
 def _sampled(trajectory, n_per, T):
     """The trajectory at the control instants ``k T``: (reference (rad), load torque
-    (N m), reference at t = 0).
+    (N m)); ``ref[0]`` is the reference at t = 0.
 
     Kept for the last few (trajectory, n, T) when ``trajectory`` is a (frozen)
     :class:`~bldc_course.trajectory.Trajectory`: a tuning run simulates the same one
@@ -809,9 +809,9 @@ def simulate(
             f"duration = {duration!r} s, dt_out = {dt_out!r} s: the torque objective f2 "
             f"cannot be formed: {err}"
         ) from None
-    ref, TL0, theta0 = _sampled(trajectory, n_per, T)
+    ref, TL0 = _sampled(trajectory, n_per, T)
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
-                theta0=theta0)  # fmt: skip
+                theta0=float(ref[0]))  # fmt: skip
     TL = TL0 + float(load_torque)  # a new array: the cached one stays as sampled
     cpar = _closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
     out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
