@@ -34,6 +34,7 @@ P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
 P_SHAPE, P_DTMAX, P_TRES, P_LOCKED, P_FID, P_SCHEME = 8, 9, 10, 11, 12, 13
 P_TSTAT, P_DTOUT, P_W0, P_TH0, P_DIVERGE_I, P_DIVERGE_W = 14, 15, 16, 17, 18, 19
 P_NDIV = 20  # control periods per outer-loop (speed/position) sample
+P_DTCORR = 21  # intervals longer than this (s) get the corrected freeze speed
 N_P = 32
 
 SCHEME_SIX_STEP, SCHEME_FOC = 0, 1
@@ -199,6 +200,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     T = P[P_T]
     shape = int(P[P_SHAPE])
     dtmax = P[P_DTMAX]
+    dtcorr = P[P_DTCORR]
     tres = P[P_TRES]
     locked = P[P_LOCKED] > 0.5
     tstat = P[P_TSTAT]
@@ -483,6 +485,32 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
                             c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
                         )
+                        if h > dtcorr and not locked:
+                            # corrected freeze speed: wm assumed the start acceleration all
+                            # through h.  With the torque at the end of h from this solve
+                            # and the acceleration taken linear in between, the mean speed
+                            # is w + h (acc / 3 + acc_end / 6): wm moves by
+                            # dw = h (acc_end - acc) / 6.  The legs stay those of this
+                            # solve, for which u is affine in e, so the solve is updated
+                            # instead of repeated (e_x += ke dw f_x, v_n -= ke dw mean f over
+                            # the legs that conduct): u_x = v_x - v_n - e_x still holds, and
+                            # with it the energy balance
+                            oE = oneE0 if h == h0 else _one_minus_exp(h * lam)
+                            fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
+                            dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
+                            dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
+                            e0 += dke * fa
+                            e1 += dke * fb
+                            e2 += dke * fc
+                            nn = n0 + n1 + n2
+                            if nn > 0:
+                                fm = (n0 * fa + n1 * fb + n2 * fc) * (
+                                    1.0 if nn == 1 else (0.5 if nn == 2 else _ONE_THIRD)
+                                )
+                                vn -= dke * fm
+                                u0 -= n0 * dke * (fa - fm)
+                                u1 -= n1 * dke * (fb - fm)
+                                u2 -= n2 * dke * (fc - fm)
                         # events located with this freeze; on the second pass (after a cut)
                         # an event of the first pass stays the cause of the cut unless an
                         # earlier one appears

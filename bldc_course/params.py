@@ -199,13 +199,18 @@ class DrivePars:
 #: convergence study against a 4x and an 8x finer cap (0.3 s open loop at duties
 #: 0.15-1.0 and vq = 2-12 V, and the closed loop on the default trajectory):
 #:
-#: * six-step, switching, 25 us: a longer cap leaves the off-time of a low duty in one
-#:   interval (duty 0.3: 35 us), and the speed the back-EMF is frozen at is predicted
-#:   from the acceleration at its start while the torque falls through it.  At duty 0.3,
-#:   0.01 N m and 50 us the mean speed is 0.3 % low and the torque ripple 1.5 % high; with
-#:   the mid-interval speed corrected by the torque at h/2 (an extra solve per interval,
-#:   which costs what splitting saves) 50 us agrees with 3 us to 0.01 %.  At 25 us all
-#:   stay within 0.3 % (peak current at light load, a maximum over events, within 0.5 %);
+#: * six-step, switching, 50 us (each PWM on- and off-time in one interval), with the
+#:   corrected freeze speed of :data:`DT_CORRECT_DEFAULT` on intervals over 25 us.
+#:   Without the correction a long interval is wrong: the off-time of duty 0.3 (35 us)
+#:   freezes the back-EMF at a speed predicted from the acceleration at its start while
+#:   the torque falls through it, and at 0.01 N m the mean speed comes out 0.3 % low and
+#:   the torque ripple 1.6 % high (so the cap was 25 us until the correction came).  With
+#:   it, over duties 0.15-1.0 and loads 0-0.05 N m (32 runs against 3.125 us) the mean
+#:   speed is within 0.14 % RMS (worst 0.6 %, at 0.25 rad/s of net speed) where the
+#:   uncorrected 25 us cap gave 0.35 % (worst 1.9 %); torque ripple 0.48 and 0.47 % RMS
+#:   (worst 1.1 % and 1.6 %), peak current 0.9 % and 1.1 % RMS (a maximum over events;
+#:   worst 4-5 % both, at no load).  The default loaded case (duty 0.6, 0.02 N m) is
+#:   within 0.06 % in speed and 0.4 % in ripple.  Closed-loop f1 and f2 within 0.11 %;
 #: * six-step, average, 50 us (one interval per 20 kHz period): speed and peak current
 #:   within 0.01 %, torque ripple within 0.3 %;
 #: * FOC, both fidelities, 50 us: the back-EMF is frozen once per window of at most
@@ -216,10 +221,22 @@ class DrivePars:
 #:
 #: Always capped at the electrical time constant Ls/R.
 DT_MAX_DEFAULT = {
-    ("six-step", "switching"): 25e-6,
+    ("six-step", "switching"): 50e-6,
     ("six-step", "average"): 50e-6,
     ("foc", "switching"): 50e-6,
     ("foc", "average"): 50e-6,
+}
+
+#: Default ``SimCfg.dt_correct`` (s): intervals longer than this get the corrected freeze
+#: speed (see :mod:`bldc_course.kernel`).  Only six-step switching needs it, where the
+#: PWM chops the current and the torque changes most inside one interval; elsewhere
+#: (``inf``) the start-of-interval prediction passed the convergence study as it is.
+#: 25 us keeps every interval the uncorrected 25 us cap had (and its results) unchanged.
+DT_CORRECT_DEFAULT = {
+    ("six-step", "switching"): 25e-6,
+    ("six-step", "average"): math.inf,
+    ("foc", "switching"): math.inf,
+    ("foc", "average"): math.inf,
 }
 
 
@@ -236,14 +253,19 @@ class SimCfg:
         Longest sub-interval over which the back-EMF is frozen (s); intervals between
         events (PWM edges, commutations, diode turn-off) longer than this are split.
         Must not exceed the electrical time constant Ls/R.  ``None`` (default) takes
-        :data:`DT_MAX_DEFAULT` for the scheme and fidelity (25 us for six-step switching,
-        50 us otherwise); see :meth:`step`.
+        :data:`DT_MAX_DEFAULT` for the scheme and fidelity (50 us); see :meth:`step`.
+    dt_correct : float or None
+        Intervals longer than this (s) freeze the back-EMF at a speed corrected by the
+        torque the interval ends with, not only the acceleration it starts with.
+        ``math.inf`` turns the correction off; ``None`` (default) takes
+        :data:`DT_CORRECT_DEFAULT` (25 us for six-step switching, off otherwise).
     t_res : float
         Event resolution (s): events closer than this are merged.
     """
 
     fidelity: str = "switching"
     dt_max: float | None = None
+    dt_correct: float | None = None
     t_res: float = 1e-9
 
     def __post_init__(self):
@@ -253,6 +275,11 @@ class SimCfg:
             )
         if self.dt_max is not None:
             _check_real("SimCfg", "dt_max", self.dt_max, lo=0.0, why="s, or None for the default")
+        if self.dt_correct is not None and self.dt_correct != math.inf:
+            _check_real(
+                "SimCfg", "dt_correct", self.dt_correct, lo=0.0,
+                why="s, math.inf for no correction, or None for the default",
+            )  # fmt: skip
         _check_real("SimCfg", "t_res", self.t_res, lo=0.0, hi=1e-6, why="s")
 
     def step(self, scheme: str, motor: MotorPars) -> float:
@@ -261,6 +288,13 @@ class SimCfg:
         if self.dt_max is not None:
             return float(self.dt_max)
         return min(DT_MAX_DEFAULT[(scheme, self.fidelity)], motor.tau_e)
+
+    def correct_above(self, scheme: str) -> float:
+        """Intervals longer than this (s) get the corrected freeze speed: ``dt_correct``
+        when given, else :data:`DT_CORRECT_DEFAULT` for the scheme and fidelity."""
+        if self.dt_correct is not None:
+            return float(self.dt_correct)
+        return DT_CORRECT_DEFAULT[(scheme, self.fidelity)]
 
     def check_against(self, motor: MotorPars, drive: DrivePars) -> None:
         """Refuse an integration step that cannot resolve the PWM or the electrics."""

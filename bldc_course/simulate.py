@@ -204,6 +204,7 @@ def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0
     P[K.P_T] = drive.T_pwm
     P[K.P_SHAPE] = SHAPE_CODES[motor.emf_shape]
     P[K.P_DTMAX] = cfg.step(scheme, motor)
+    P[K.P_DTCORR] = cfg.correct_above(scheme)
     P[K.P_TRES] = cfg.t_res
     P[K.P_LOCKED] = 1.0 if locked_rotor else 0.0
     P[K.P_FID] = FIDELITIES[cfg.fidelity]

@@ -196,6 +196,26 @@ def test_refining_the_integration_changes_little(scheme, fidelity, command, TL):
         assert a[key] == pytest.approx(b[key], rel=5e-3), key
 
 
+def test_long_intervals_need_the_corrected_freeze_speed():
+    """Duty 0.3 at 0.01 N m leaves the 35 us off-time in one interval of the 50 us cap.
+
+    Frozen at the speed predicted from its start, where the torque is high, the back-EMF
+    is too high while the torque falls; the corrected freeze speed (intervals over
+    ``dt_correct``) puts the default back on a 6.25 us reference (where no interval is
+    corrected), and turning it off shows the error it removes.
+    """
+    kw = dict(duty=0.3, load_torque=0.01, duration=0.3)
+    assert SimCfg().correct_above("six-step") == 25e-6
+    assert SimCfg().correct_above("foc") == math.inf
+    ref = run_open_loop("six-step", cfg=SimCfg(dt_max=6.25e-6), **kw).stats
+    good = run_open_loop("six-step", **kw).stats
+    bad = run_open_loop("six-step", cfg=SimCfg(dt_correct=math.inf), **kw).stats
+    assert good["speed_mean"] == pytest.approx(ref["speed_mean"], rel=5e-4)
+    assert good["torque_ripple"] == pytest.approx(ref["torque_ripple"], rel=2e-3)
+    assert bad["speed_mean"] < ref["speed_mean"] * (1 - 2e-3)
+    assert bad["torque_ripple"] > ref["torque_ripple"] * (1 + 1e-2)
+
+
 def test_default_step_is_capped_at_the_electrical_time_constant():
     fast = MotorPars(Ls=MotorPars().R * 20e-6)  # Ls/R = 20 us, below every default
     assert SimCfg().step("foc", fast) == pytest.approx(20e-6)
@@ -272,6 +292,8 @@ def test_disable_jit_runs_the_same_code():
         (lambda: DrivePars(f_pwm=2e6), "f_pwm"),
         (lambda: DrivePars(f_pwm=float("nan")), "f_pwm"),
         (lambda: SimCfg(dt_max=0), "dt_max"),
+        (lambda: SimCfg(dt_correct=-1e-6), "dt_correct"),
+        (lambda: SimCfg(dt_correct=float("nan")), "dt_correct"),
         (lambda: SimCfg(fidelity="exact"), "fidelity"),
     ],
 )
