@@ -131,6 +131,23 @@ def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
     n1, v1, d1 = _leg(c1, cv1, i1, Vdc)
     n2, v2, d2 = _leg(c2, cv2, i2, Vdc)
     vn = 0.0
+    if n0 + n1 + n2 == 0:
+        # all open; conduction starts only if the EMF spread exceeds Vdc.  Handled before
+        # the loop, not in it: there the compiler evaluated this case on every call
+        emax = max(e0, max(e1, e2))
+        emin = min(e0, min(e1, e2))
+        vn = 0.5 * Vdc - 0.5 * (emax + emin)
+        if emax - emin <= Vdc:
+            return n0, n1, n2, v0, v1, v2, d0, d1, d2, 0.0, 0.0, 0.0, vn
+        hi = 0 if e0 == emax else (1 if e1 == emax else 2)
+        lo = 0 if e0 == emin else (1 if e1 == emin else 2)
+        for x, vx, dx in ((hi, Vdc, -1), (lo, 0.0, 1)):
+            if x == 0:
+                n0, v0, d0 = 1, vx, dx
+            elif x == 1:
+                n1, v1, d1 = 1, vx, dx
+            else:
+                n2, v2, d2 = 1, vx, dx
     for _ in range(4):
         n = n0 + n1 + n2
         if n == 3:
@@ -182,21 +199,6 @@ def solve_legs(c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc):
                 v2, d2 = _clamp(e2 + vn, Vdc)
                 n2 = 1
             continue
-        # n == 0: all open; conduction starts only if the EMF spread exceeds Vdc
-        emax = max(e0, max(e1, e2))
-        emin = min(e0, min(e1, e2))
-        vn = 0.5 * Vdc - 0.5 * (emax + emin)
-        if emax - emin <= Vdc:
-            return n0, n1, n2, v0, v1, v2, d0, d1, d2, 0.0, 0.0, 0.0, vn
-        hi = 0 if e0 == emax else (1 if e1 == emax else 2)
-        lo = 0 if e0 == emin else (1 if e1 == emin else 2)
-        for x, vx, dx in ((hi, Vdc, -1), (lo, 0.0, 1)):
-            if x == 0:
-                n0, v0, d0 = 1, vx, dx
-            elif x == 1:
-                n1, v1, d1 = 1, vx, dx
-            else:
-                n2, v2, d2 = 1, vx, dx
     return n0, n1, n2, v0, v1, v2, d0, d1, d2, 0.0, 0.0, 0.0, vn
 
 
