@@ -472,6 +472,21 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     u2 = v2 - vn - e2
                     Eh = -1.0
                 else:
+                    # the next Hall boundary: its time depends on neither pass, so it is
+                    # found once, before them, and only when the boundary is within reach
+                    # of h (reach >= the distance travelled; beyond it the root is > h)
+                    ts_hall = math.inf
+                    if hall_events and direction != 0.0 and not locked:
+                        if direction > 0.0:
+                            thb = sector_start(m0 + 1.0)
+                            dist = thb - th
+                        else:
+                            thb = sector_start(m0)
+                            dist = th - thb
+                        pw = p * w * direction
+                        pa = p * acc * direction
+                        if h * (abs(pw) + 0.5 * abs(pa) * h) >= dist:
+                            ts_hall = _hall_time(dist, pw, pa)
                     for _pass in range(2):
                         wm = w + 0.5 * h * acc
                         thf = th + p * h * (0.5 * w + 0.125 * h * acc)
@@ -533,22 +548,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                                         hnew = ts
                                         ev = 1
                                         evx = xx
-                        if hall_events and direction != 0.0 and not locked:
-                            if direction > 0.0:
-                                thb = sector_start(m0 + 1.0)
-                                dist = thb - th
-                            else:
-                                thb = sector_start(m0)
-                                dist = th - thb
-                            pw = p * w * direction
-                            pa = p * acc * direction
-                            reach = hnew * (abs(pw) + 0.5 * abs(pa) * hnew)
-                            if reach >= dist:
-                                ts = _hall_time(dist, pw, pa)
-                                if ts < hnew:
-                                    hnew = ts
-                                    ev = 2
-                                    evx = -1
+                        if ts_hall < hnew:
+                            hnew = ts_hall
+                            ev = 2
+                            evx = -1
                         if hnew >= 0.5 * h or _pass == 1:
                             h = hnew
                             break
@@ -582,7 +585,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     + 2.0 * (a0 * b0 + a1 * b1 + a2 * b2) * tau * oneE
                     + (b0 * b0 + b1 * b1 + b2 * b2) * 0.5 * tau * oneE2
                 )
-                acc_dc += n0 * v0 * q0 + n1 * v1 * q1 + n2 * v2 * q2
+                acc_dc += v0 * q0 + v1 * q1 + v2 * q2  # v = 0 on a leg that does not conduct
                 acc_cu += R * cu
                 acc_air += e0 * q0 + e1 * q1 + e2 * q2
                 teint = ti * h + dT * tau * oneE
