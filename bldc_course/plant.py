@@ -14,8 +14,10 @@ Model (SI units, star connection without neutral wire)::
 How it is integrated.  Between two events (a PWM edge, a Hall commutation, a diode current
 reaching zero) the inverter state is fixed.  Over such an interval of length ``h`` (split so
 that ``h <= SimCfg.dt_max``) the shape functions ``f_x`` are frozen at the predicted
-mid-interval angle and the back-EMF at the predicted mid-interval speed.  Then, with equal R
-and Ls in every phase, each phase current is the first-order exponential::
+mid-interval angle and the back-EMF at the predicted mid-interval speed (on intervals longer
+than ``SimCfg.dt_correct``, at the mean speed corrected by the torque the interval ends
+with).  Then, with equal R and Ls in every phase, each phase current is the first-order
+exponential::
 
     i_x(s) = a_x + (i_x(0) - a_x) exp(-s R / Ls),     a_x = u_x / R
 
