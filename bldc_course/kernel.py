@@ -393,6 +393,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         pfa = pfb = pfc = 0.0
         pe0 = pe1 = pe2 = pes = 0.0
         pwm_ = 0.0
+        hE = 0.0
         for j in range(nsub):
             t_end = k * T + sub_end[j]
             phase = sub_phase[j]
@@ -423,11 +424,10 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     direction = 1.0
                 elif w < 0.0 or (w == 0.0 and acc < 0.0):
                     direction = -1.0
-                # 1 - exp(-h/tau), for the h it was computed for (hE): the freeze-speed
-                # correction, the diode check and the advance share it; a pass cut to a
-                # shorter h computes it again for that h
-                hE = h
-                oneEh = _one_minus_exp(h * lam)
+                # exp(-h/tau) of the interval as first proposed: the diode check and the advance
+                # share it (an event cut recomputes it)
+                h0 = h
+                oneE0 = _one_minus_exp(h * lam)
                 # the Hall sector count, once per interval: the six-step sector and the next
                 # commutation boundary come from it
                 m0 = hall_count(th, direction) if hall_events else 0.0
@@ -470,6 +470,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     u0 = v0 - vn - e0
                     u1 = v1 - vn - e1
                     u2 = v2 - vn - e2
+                    Eh = -1.0
                 else:
                     # the next Hall boundary: its time depends on neither pass, so it is
                     # found once, before them, and only when the boundary is within reach
@@ -509,11 +510,9 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                             # instead of repeated (e_x += ke dw f_x, v_n -= ke dw mean f over
                             # the legs that conduct): u_x = v_x - v_n - e_x still holds, and
                             # with it the energy balance
-                            if h != hE:
-                                hE = h
-                                oneEh = _one_minus_exp(h * lam)
+                            oE = oneE0 if h == h0 else _one_minus_exp(h * lam)
                             fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
-                            dte = ke * oneEh * (fu - (fa * i0 + fb * i1 + fc * i2))
+                            dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
                             dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
                             e0 += dke * fa
                             e1 += dke * fb
@@ -533,10 +532,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         hnew = h
                         Eh = -1.0
                         if d0 != 0 or d1 != 0 or d2 != 0:
-                            if h != hE:
-                                hE = h
-                                oneEh = _one_minus_exp(h * lam)
-                            Eh = 1.0 - oneEh
+                            Eh = 1.0 - oneE0 if h == h0 else math.exp(-h * lam)
+                            hE = h
                         for xx in range(3):
                             dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
                             ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
@@ -562,11 +559,15 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 if h < tres:
                     h = tres
                 # ---- advance in closed form over [0, h] ----
-                if h == hE:
-                    oneE = oneEh
+                if h == h0:
+                    oneE = oneE0
+                    E = 1.0 - oneE
+                elif Eh >= 0.0 and h == hE and h * lam > 1e-3:
+                    E = Eh
+                    oneE = 1.0 - Eh
                 else:
                     oneE = _one_minus_exp(h * lam)
-                E = 1.0 - oneE
+                    E = 1.0 - oneE
                 oneE2 = oneE * (1.0 + E)
                 a0 = u0 * inv_R
                 a1 = u1 * inv_R
