@@ -73,8 +73,8 @@ def _one_minus_exp(y):
     The series is summed by Estrin's scheme (pairs, then pairs of pairs with y^2, y^4,
     y^8), not Horner's: 4 dependent multiply-adds instead of 14, and this sum sits on
     the critical path of every interval (perf: Horner's chain was the hottest code of the
-    kernel; Estrin's took 3-4 % off six-step and 7-8 % off FOC).  The leading ``y`` is kept out
-    of the sum so the rounding stays at 1 ulp.  Larger y: ``-expm1(-y)``.
+    kernel; Estrin's took 3-4 % off six-step and 7-8 % off FOC).  The leading ``y`` is
+    kept out of the sum so the rounding stays at 1 ulp.  Larger y: ``-expm1(-y)``.
     """
     if y <= 0.35:
         y2 = y * y

@@ -236,7 +236,7 @@ DT_MAX_DEFAULT = {
 #: speed (see :mod:`bldc_course.kernel`).  Only six-step switching needs it, where the
 #: PWM chops the current and the torque changes most inside one interval; elsewhere
 #: (``inf``) the start-of-interval prediction passed the convergence study as it is.
-#: 25 us keeps every interval the uncorrected 25 us cap had (and its results) unchanged.
+#: At 25 us, the old cap, every interval the old cap allowed is still computed as it was.
 DT_CORRECT_DEFAULT = {
     ("six-step", "switching"): 25e-6,
     ("six-step", "average"): math.inf,

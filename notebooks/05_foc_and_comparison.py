@@ -612,12 +612,11 @@ display(Markdown("\n".join(rows)))
 #
 # 1. **Lower torque distortion.** Over the whole front, *not decidable from one run*
 #    (the table gives this run's answer). Which front reaches the lower f2 is decided by
-#    where one NSGA-II run of 10 x 30 happens to search, not by the drive: two runs on
-#    two versions of the model (FOC's back-EMF frozen per 25 us or per 50 us window,
-#    which moves f2 by about 0.1 % at fixed gains and, through lecture 3's refinement,
-#    the FOC speed PI's `ki` by 3 %) gave FOC's lowest f2 as 2.96 and as 1.96 (low `kp`,
-#    `kd` about 0.3), and the six-step front's 2.74 lies between them; the seed study
-#    below shows the same on one model. What holds in both runs is the
+#    where one NSGA-II run of 10 x 30 happens to search, not by the drive: the seed study
+#    below shows the lowest f2 of each scheme moving by a factor of three to five from seed
+#    to seed on one model. Earlier versions of this course's model, which moved f2 by
+#    about 0.1 % at fixed gains, already gave FOC's lowest f2 as 2.96 in one run and 1.96
+#    in the next, with six-step's (2.74) between them. What holds in every run is the
 #    comparison at comparable tracking (the f1 range both fronts cover) and at equal
 #    gains (the sweep above): there FOC's f2 is lower. Six-step's low-f2 end is made of
 #    slow, ringing solutions that raise the *demanded* energy below 50 Hz (lecture 4),
