@@ -132,6 +132,99 @@ def _hall_time(dist, pw, pa):
     return 2.0 * dist / den
 
 
+def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
+             c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc):  # fmt: skip
+    """One pass over a proposed interval of length ``h`` (s) that is not FOC's window:
+    freeze the back-EMF, solve the legs, locate the first event.
+
+    The shapes are frozen at the predicted mid-interval angle and the back-EMF at the
+    predicted mid-interval speed, corrected on intervals over ``dtcorr`` (s); then the
+    legs are solved (:func:`~bldc_course.inverter.solve_legs`) and the first diode zero
+    or the Hall boundary (its time ``ts_hall`` (s) found before) inside ``h`` located.
+    ``h0`` and ``oneE0`` are the interval as first proposed and its ``1 - exp(-h0/tau)``.
+    ``ev``/``evx`` come in as the event that cut a first pass (0 / -1 on the first): it
+    stays the cause of the cut unless an earlier one appears.  ``kc`` holds the run's
+    constants ``(p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)`` (one argument
+    instead of nine: past 30 arguments Python passes them as ``*args``, which numba
+    cannot inline).
+
+    Returns ``(fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
+    hnew, ev, evx, Eh)``: as ``solve_legs`` plus the shapes and back-EMF (V), the
+    interval up to the first event (s), the event (1 diode on leg ``evx``, 2 Hall) and
+    ``exp(-h/tau)`` when a diode conducts (-1 otherwise).
+
+    One source, compiled twice: inlined into the kernel for the first pass, and called
+    for the rare second (after a cut to below half of ``h``). Written as a loop of two
+    passes, both in the kernel, it cost 10-12 % of six-step's time (the loop kept
+    registers and the second copy live on every interval).
+    """
+    p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta = kc
+    wm = w + 0.5 * h * acc
+    thf = th + p * h * (0.5 * w + 0.125 * h * acc)
+    if six_trap:  # linear inside the sector the legs were set for
+        fa, fb, fc = trap_in_sector(thf, sec_m, sector)
+    else:
+        fa, fb, fc = emf_shape(thf, shape)
+    e0 = ke * wm * fa
+    e1 = ke * wm * fb
+    e2 = ke * wm * fc
+    n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
+        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
+    )
+    if h > dtcorr and not locked:
+        # corrected freeze speed: wm assumed the start acceleration all through h.  With
+        # the torque at the end of h from this solve and the acceleration taken linear in
+        # between, the mean speed is w + h (acc / 3 + acc_end / 6): wm moves by
+        # dw = h (acc_end - acc) / 6.  The legs stay those of this solve, for which u is
+        # affine in e, so the solve is updated instead of repeated (e_x += ke dw f_x,
+        # v_n -= ke dw mean f over the legs that conduct): u_x = v_x - v_n - e_x still
+        # holds, and with it the energy balance
+        oE = oneE0 if h == h0 else _one_minus_exp(h * lam)
+        fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
+        dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
+        dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
+        e0 += dke * fa
+        e1 += dke * fb
+        e2 += dke * fc
+        nn = n0 + n1 + n2
+        if nn > 0:
+            fm = (n0 * fa + n1 * fb + n2 * fc) * (
+                1.0 if nn == 1 else (0.5 if nn == 2 else _ONE_THIRD)
+            )
+            vn -= dke * fm
+            u0 -= n0 * dke * (fa - fm)
+            u1 -= n1 * dke * (fb - fm)
+            u2 -= n2 * dke * (fc - fm)
+    hnew = h
+    Eh = -1.0
+    if d0 != 0 or d1 != 0 or d2 != 0:
+        Eh = 1.0 - oneE0 if h == h0 else math.exp(-h * lam)
+    for xx in range(3):
+        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
+        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
+        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
+        if dx != 0 and ix != 0.0:
+            ax = ux * inv_R
+            # a diode current heading through zero within h (its value at h has the
+            # other sign): locate the zero exactly
+            if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
+                ts = tau * math.log(1.0 - ix / ax)
+                if ts < hnew:
+                    hnew = ts
+                    ev = 1
+                    evx = xx
+    if ts_hall < hnew:
+        hnew = ts_hall
+        ev = 2
+        evx = -1
+    return (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
+            hnew, ev, evx, Eh)  # fmt: skip
+
+
+_interval_pass = jit_inline(_pass_py)
+_interval_pass_again = jit(_pass_py)
+
+
 @jit
 def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, p, cs):
     """Write output sample n (instantaneous values, bin means over the last dt_out).
@@ -217,6 +310,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     inv_p = 1.0 / p
     inv_den = 1.0 / (beta - lam)
     nmax = out.shape[1]
+    kc = (p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)  # for _interval_pass
     # state: phase currents (A), speed (rad/s), electrical angle (rad), time (s)
     i0 = 0.0
     i1 = 0.0
@@ -487,75 +581,23 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         pa = p * acc * direction
                         if h * (abs(pw) + 0.5 * abs(pa) * h) >= dist:
                             ts_hall = _hall_time(dist, pw, pa)
-                    for _pass in range(2):
-                        wm = w + 0.5 * h * acc
-                        thf = th + p * h * (0.5 * w + 0.125 * h * acc)
-                        if six_trap:  # linear inside the sector the legs were set for
-                            fa, fb, fc = trap_in_sector(thf, sec_m, sector)
-                        else:
-                            fa, fb, fc = emf_shape(thf, shape)
-                        e0 = ke * wm * fa
-                        e1 = ke * wm * fb
-                        e2 = ke * wm * fc
-                        n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
-                            c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
-                        )
-                        if h > dtcorr and not locked:
-                            # corrected freeze speed: wm assumed the start acceleration all
-                            # through h.  With the torque at the end of h from this solve
-                            # and the acceleration taken linear in between, the mean speed
-                            # is w + h (acc / 3 + acc_end / 6): wm moves by
-                            # dw = h (acc_end - acc) / 6.  The legs stay those of this
-                            # solve, for which u is affine in e, so the solve is updated
-                            # instead of repeated (e_x += ke dw f_x, v_n -= ke dw mean f over
-                            # the legs that conduct): u_x = v_x - v_n - e_x still holds, and
-                            # with it the energy balance
-                            oE = oneE0 if h == h0 else _one_minus_exp(h * lam)
-                            fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
-                            dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
-                            dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
-                            e0 += dke * fa
-                            e1 += dke * fb
-                            e2 += dke * fc
-                            nn = n0 + n1 + n2
-                            if nn > 0:
-                                fm = (n0 * fa + n1 * fb + n2 * fc) * (
-                                    1.0 if nn == 1 else (0.5 if nn == 2 else _ONE_THIRD)
-                                )
-                                vn -= dke * fm
-                                u0 -= n0 * dke * (fa - fm)
-                                u1 -= n1 * dke * (fb - fm)
-                                u2 -= n2 * dke * (fc - fm)
-                        # events located with this freeze; on the second pass (after a cut)
-                        # an event of the first pass stays the cause of the cut unless an
-                        # earlier one appears
-                        hnew = h
-                        Eh = -1.0
-                        if d0 != 0 or d1 != 0 or d2 != 0:
-                            Eh = 1.0 - oneE0 if h == h0 else math.exp(-h * lam)
-                            hE = h
-                        for xx in range(3):
-                            dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
-                            ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
-                            ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
-                            if dx != 0 and ix != 0.0:
-                                ax = ux * inv_R
-                                # a diode current heading through zero within h (its value at
-                                # h has the other sign): locate the zero exactly
-                                if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
-                                    ts = tau * math.log(1.0 - ix / ax)
-                                    if ts < hnew:
-                                        hnew = ts
-                                        ev = 1
-                                        evx = xx
-                        if ts_hall < hnew:
-                            hnew = ts_hall
-                            ev = 2
-                            evx = -1
-                        if hnew >= 0.5 * h or _pass == 1:
-                            h = hnew
-                            break
-                        h = hnew
+                    hp = h
+                    (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
+                     hnew, ev, evx, Eh) = _interval_pass(
+                        h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
+                        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc,
+                    )  # fmt: skip
+                    if hnew < 0.5 * h:
+                        # an event cut the interval to less than half: freeze again for
+                        # the shorter one (rare: a called function, off the common path)
+                        hp = hnew
+                        (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1,
+                         u2, vn, hnew, ev, evx, Eh) = _interval_pass_again(
+                            hnew, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
+                            c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc,
+                        )  # fmt: skip
+                    h = hnew
+                    hE = hp
                 if h < tres:
                     h = tres
                 # ---- advance in closed form over [0, h] ----
