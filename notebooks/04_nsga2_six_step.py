@@ -506,32 +506,56 @@ for lab, m, fe in zip(labels3, metrics, res3.objectives["final_error"], strict=T
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]
-# What the paper says about Figs. 8 and 9, and what this model shows (the numbers are
-# those of the table above; the text is written for the full 30-generation run):
+# What the paper says about Figs. 8 and 9, and how to test it on this model. A front is
+# one NSGA-II run: which gains sit at its ends moves from run to run (lecture 5 measures
+# how much over seeds), so the verdicts below are computed from the three solutions of
+# the run in front of you, and only what holds for any front is asserted.
 #
 # * *"Solution 1, with its faster response, is well-suited for ... quick positioning."*
-#   **Holds**: solution 1 (min f1) settles fastest.
+#   Solution 1 (min f1) settles no slower than the min-f2 solution: **holds** (on all ten
+#   fronts of the seed study of the third point; f1 rewards a quick arrival).
 # * *"Solution 6, which exhibits the lowest steady-state error, is ideal for precision
-#   instruments."* **Refuted here**: the min-f2 solution has a small `kp` and a large
-#   `ki` (relative to `kp²/4`), so it overshoots and rings after every arrival, settles
-#   two to three times slower, and ends the final hold with the *largest* error of the
-#   three. Solution 1's stiff loop has the smallest.
+#   instruments."* See the next point: the steady-state error is not what the end of the
+#   front is chosen by. Solution 1 ends the final hold within 1 mrad on all ten fronts
+#   of that study.
 # * *"Similarities between Solutions 1 and 6, with Solution 6 exhibiting slightly improved
-#   damping after the transition."* **Refuted here**: the torque of the min-f2 solution
-#   keeps oscillating for tens of milliseconds after each arrival (the ringing of the
-#   position), while that of solution 1 is a short braking pulse. It nevertheless has
-#   the lowest f2: section 11 shows why.
+#   damping after the transition."* With a speed loop much faster than the position
+#   loop, the position loop is second order, `(1 + kd) s² + kp s + ki`, with damping ratio
+#   `ζ = kp / (2 sqrt(ki (1 + kd)))`: below 1 it overshoots and rings. The cell below
+#   computes ζ and the overshoot of the three solutions and says which way this run
+#   goes. In ten runs of this search made while writing the course (seeds 0-9) the
+#   min-f2 end was always the less damped of the two: ζ from 0.0 to 0.6 against about
+#   1 or more for solution 1, the largest overshoot 17-304 % against 1-7 %; in six of the
+#   ten its error at the end of the final hold was still above 10 µrad. Its torque keeps oscillating
+#   where solution 1's is a short braking pulse, yet it has the lowest f2 (section 11
+#   shows why). **Refuted**, and with it the "lowest steady-state error": the error at
+#   the end of a hold is the integrator's business, and the least damped solution is the
+#   one most likely still to be moving.
 
 # %%
 settle = np.array([np.nanmean(m[:, 0]) for m in metrics])
+overshoot = np.array([np.max(m[:, 1]) for m in metrics])
 final_err = np.asarray(res3.objectives["final_error"])
-print("mean settling times (ms):", np.round(1e3 * settle, 2), " final errors (rad):", final_err)
-# Checks that hold for any front of this model: the fastest-arriving solution settles no
-# slower than the softest one, and the min-f1 solution ends the hold within 1 mrad.
-assert settle[0] <= settle[2]
+kp3, ki3, kd3 = G3.T
+zeta = kp3 / (2 * np.sqrt(ki3 * (1 + kd3)))  # damping of (1 + kd) s^2 + kp s + ki
+for lab, z, o, st_, fe in zip(labels3, zeta, overshoot, settle, final_err, strict=True):
+    print(
+        f"{lab:22s} zeta = {z:.2f}, max overshoot {o:5.1f} %, mean settling "
+        f"{1e3 * st_:.1f} ms, final error {fe:.1e} rad"
+    )
+print(
+    "the paper's 'improved damping' of the min-f2 solution:",
+    "holds in this run" if zeta[2] > zeta[0] else "refuted in this run",
+)
+# Checks that held on every front of the ten-seed study: the fastest-arriving solution
+# settles no slower than the softest one (a solution that never settles counts as
+# infinitely slow) and ends the hold within 1 mrad; solution m is the less damped of
+# the two (smaller ζ) and overshoots more.
+settle_ = np.where(np.isnan(settle), np.inf, settle)
+assert settle_[0] <= settle_[2]
 assert final_err[0] < 1e-3
-if not QUICK:  # the full run's front: the min-f2 end rings (the paper's "solution 6")
-    assert final_err[2] > final_err[0]
+if not QUICK:  # the full run's front
+    assert zeta[2] < zeta[0] and overshoot[2] > overshoot[0]
 
 # %% [markdown]
 # ## 11. What f2 measures here: where the torque's energy lies
@@ -690,18 +714,16 @@ for i in range(len(X)):
 display(Markdown("\n".join(rows)))
 
 # %%
-# Checks: the bands give the front's f2; from the knee to the min-f2 solution both
-# effects act: E_high shrinks and E_low grows (on the converged front of the full run).
-# With the speed PI of lecture 3 the shrinking E_high is the larger effect; the balance
-# depends on how hard the speed loop brakes.
+# Checks: the bands give the front's f2; the min-f2 end has more low-band energy than
+# solution 1 (it held on every front of the ten-seed study). From the knee to the min-f2
+# end the split between the two effects is the run's: E_low grew and E_high shrank on
+# half of those fronts, on the others not both.
 assert np.allclose(np.sqrt(E_hi / E_lo), F[:, 1], rtol=1e-6)
 assert E_lo[-1] > E_lo[0]
 i_knee = choices["knee"].index
 print(
     f"knee -> min f2: E_low x {E_lo[-1] / E_lo[i_knee]:.2f}, E_high x {E_hi[-1] / E_hi[i_knee]:.2f}"
 )
-if not QUICK:
-    assert E_hi[-1] < E_hi[i_knee] and E_lo[-1] > E_lo[i_knee]
 
 # %% [markdown]
 # What this means for the paper's claims: a lower f2 is not necessarily a smoother torque.
@@ -741,8 +763,9 @@ panel
 #   `sum d²/(2 w_max)`, a few per cent below its fastest solution.
 # * The torque energy above 50 Hz is mostly the motion's acceleration pulses, not
 #   commutation or PWM ripple; a perfectly smooth time-optimal move has a *higher* f2
-#   than the front. The min-f2 end of the front rings; the paper's statements about
-#   its steady-state error and damping do not hold here.
+#   than the front. Every solution holds the final position to a micro-radian, so the
+#   paper's "lowest steady-state error" ranks nothing; the damping of the min-f2 end is
+#   read off `ζ = kp / (2 sqrt(ki (1 + kd)))` of the run.
 #
 # ## Exercise: move the floor
 #
