@@ -384,6 +384,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     # closed loop: nothing has been computed before the first sample, the command of
     # period 0 is zero
     _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
+    # acceleration predictor (rad/s^2) for the freeze of the next interval and the Hall
+    # time: from the state at t = 0, then from the end of each interval
+    TLk = TL[0] if nper > 0 else 0.0
+    acc = 0.0
+    if not locked:
+        f0a, f0b, f0c = emf_shape(th, shape)
+        acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) * inv_J
     nout = 1
     c0 = 1
     c1 = 1
@@ -472,13 +479,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                         on = abs(mid - 0.5 * T) < 0.5 * T * duties[q]
                         sub_cv[nsub, q] = Vdc if on else 0.0
                     nsub += 1
+        # the acceleration predictor carries on from the end of the last interval, with
+        # this period's load (re-evaluating the torque here cost 3 % of six-step's time
+        # and 8 % of the average fidelity's, for a predictor that is second order anyway)
+        TLprev = TLk
         TLk = TL[k]
-        # acceleration predictor at the start of the period; later intervals reuse the end
-        # of the previous one
-        acc = 0.0
         if not locked:
-            f0a, f0b, f0c = emf_shape(th, shape)
-            acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) * inv_J
+            acc += (TLprev - TLk) * inv_J
         # FOC: no diodes conduct and no Hall edge cuts the period, so the back-EMF is
         # frozen once per window (the same second-order freeze as one interval of length
         # t_win <= dt_max, predicted to the window's middle)
