@@ -525,8 +525,8 @@ display(Markdown("\n".join(rows)))
 #   computes ζ and the overshoot of the three solutions and says which way this run
 #   goes. In ten runs of this search made while writing the course (seeds 0-9) the
 #   min-f2 end was always the less damped of the two: ζ from 0.0 to 0.6 against about
-#   1 or more for solution 1, the largest overshoot 17-304 % against 1-7 %; in six of the
-#   ten its error at the end of the final hold was still above 10 µrad. Its torque keeps oscillating
+#   1 or more for solution 1, the largest overshoot 17-304 % against 1-7 %; in seven of
+#   the ten its error at the end of the final hold was still above 10 µrad. Its torque keeps oscillating
 #   where solution 1's is a short braking pulse, yet it has the lowest f2 (section 11
 #   shows why). **Refuted**, and with it the "lowest steady-state error": the error at
 #   the end of a hold is the integrator's business, and the least damped solution is the
@@ -717,7 +717,7 @@ display(Markdown("\n".join(rows)))
 # Checks: the bands give the front's f2; the min-f2 end has more low-band energy than
 # solution 1 (it held on every front of the ten-seed study). From the knee to the min-f2
 # end the split between the two effects is the run's: E_low grew and E_high shrank on
-# half of those fronts, on the others not both.
+# three of those ten fronts, on the others not both.
 assert np.allclose(np.sqrt(E_hi / E_lo), F[:, 1], rtol=1e-6)
 assert E_lo[-1] > E_lo[0]
 i_knee = choices["knee"].index

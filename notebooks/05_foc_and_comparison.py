@@ -780,23 +780,26 @@ for key in robust:
 # %%
 # Checks: no perturbed or loaded run fails; the integral action of FOC's chosen solutions
 # and of six-step's stiffest one rejects the load (error at 0.6 s below 1 mrad, 0.1 s
-# after the step); the IAE moves by less than 1 % for +-20 % parameter errors (the speed
-# limit again), while f2 moves by more.
+# after the step); the IAE of the min-f1 solution, which sits on the speed-limit floor,
+# moves by less than 1 % for +-20 % parameter errors, and f2 moves by more than f1.
 for key, (_G, nominal, loaded, moved) in robust.items():
     assert not np.any(loaded.objectives["failed"])
     assert not any(np.any(m["failed"]) for m in moved.values())
-    worst_f1 = max(np.max(np.abs(m["iae"] / nominal.objectives["iae"] - 1)) for m in moved.values())
-    worst_f2 = max(np.max(np.abs(m["thd"] / nominal.objectives["thd"] - 1)) for m in moved.values())
-    assert worst_f1 < 0.01 and worst_f2 > worst_f1, key
+    d_f1 = np.max([np.abs(m["iae"] / nominal.objectives["iae"] - 1) for m in moved.values()], 0)
+    d_f2 = np.max([np.abs(m["thd"] / nominal.objectives["thd"] - 1) for m in moved.values()], 0)
+    assert d_f1[0] < 0.01 and d_f2.max() > d_f1.max(), key
 e_end = np.abs(load_f.theta_ref[:, -1] - load_f.theta_m[:, -1])
 assert np.all(e_end < 1e-3)
 assert abs(load_s.theta_ref[0, -1] - load_s.theta_m[0, -1]) < 1e-3
 
 # %% [markdown]
-# The IAE barely moves: it is set by the speed limit, and the speed loop delivers
-# `w_max` with any of these motors. f2 moves by up to some ten to fifteen per cent: a
-# lighter rotor or a smaller `R` makes the acceleration pulses sharper. A front is a statement about
-# one model; its ranking can change on the real motor.
+# The IAE of the solutions near the floor barely moves: it is set by the speed limit,
+# and the speed loop delivers `w_max` with any of these motors. A badly damped end of a
+# front (six-step's min-f2 solution on some runs: the seed study above, lecture 4) is the
+# exception: its ringing, and with it its IAE, depends on the plant. f2 moves by up to
+# some ten to twenty per cent: a lighter rotor or a smaller `R` makes the acceleration
+# pulses sharper. A front is a statement about one model; its ranking can change on the
+# real motor.
 #
 # ## 9. Speed: both schemes at the paper's settings
 #
