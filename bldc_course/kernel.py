@@ -656,17 +656,23 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 E_prev = 1.0
                 while nout < nmax and (nout * dtout) <= t + h + 0.5 * tres:
                     s = min(max(nout * dtout - t, 0.0), h)
-                    Es = 1.0 - _one_minus_exp(s * lam)
+                    wsmp = w1
+                    wis = wint
+                    if s >= h - 0.5 * tres:
+                        # on the interval's end (to within t_res), where most samples fall
+                        # (dt_out a multiple of the PWM period): the end state is known
+                        s = h
+                        Es = E
+                    else:
+                        Es = 1.0 - _one_minus_exp(s * lam)
+                        if not locked:
+                            wsmp, wis = _mech(w, s, beta, lam, inv_den, A0, C0, Es)
                     binacc[0] += ti * (s - s_prev) + dT * tau * (E_prev - Es)
                     binacc[1] += (
                         ti * ti * (s - s_prev)
                         + 2.0 * ti * dT * tau * (E_prev - Es)
                         + dT * dT * 0.5 * tau * (E_prev * E_prev - Es * Es)
                     )
-                    wsmp = 0.0
-                    wis = 0.0
-                    if not locked:
-                        wsmp, wis = _mech(w, s, beta, lam, inv_den, A0, C0, Es)
                     # the sample (as _record, written out: no call on the hot path)
                     out[CH_IA, nout] = a0 + b0 * Es
                     out[CH_IB, nout] = a1 + b1 * Es
