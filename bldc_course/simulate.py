@@ -179,8 +179,8 @@ def _finite(name, value, lo=None, hi=None):
 
 
 def _load_profile(load_torque, n_periods, T):
-    tk = np.arange(n_periods) * T
     if callable(load_torque):
+        tk = np.arange(n_periods) * T  # only here: for a constant load it cost 4 % of the call
         TL = np.asarray(load_torque(tk), dtype=float) * np.ones(n_periods)
     else:
         TL = np.full(n_periods, float(_finite("load_torque", load_torque)))
