@@ -526,11 +526,11 @@ display(Markdown("\n".join(rows)))
 #   goes. In ten runs of this search made while writing the course (seeds 0-9) the
 #   min-f2 end was always the less damped of the two: ζ from 0.0 to 0.6 against about
 #   1 or more for solution 1, the largest overshoot 17-304 % against 1-7 %; in seven of
-#   the ten its error at the end of the final hold was still above 10 µrad. Its torque keeps oscillating
-#   where solution 1's is a short braking pulse, yet it has the lowest f2 (section 11
-#   shows why). **Refuted**, and with it the "lowest steady-state error": the error at
-#   the end of a hold is the integrator's business, and the least damped solution is the
-#   one most likely still to be moving.
+#   the ten its error at the end of the final hold was still above 10 µrad. Its torque
+#   keeps oscillating where solution 1's is a short braking pulse, yet it has the lowest
+#   f2 (section 11 shows why). **Refuted**, and with it the "lowest steady-state
+#   error": the error at the end of a hold is the integrator's business, and the least
+#   damped solution is the one most likely still to be moving.
 
 # %%
 settle = np.array([np.nanmean(m[:, 0]) for m in metrics])
