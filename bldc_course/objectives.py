@@ -19,6 +19,7 @@ that row's result is NaN, which :func:`safe_objectives` then penalises.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -414,9 +415,8 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
             total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
             xc = x2 - mean[:, None]
             # only the low band is needed: the high band is the rest of the AC energy
-            E = _bin_energies(xc, n, fs)[:, : k_cut + 1].reshape(shape + (k_cut + 1,))
-            box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2  # |H(f_k)|^2 of the bin mean
-            e_low = np.sum(E[..., 1 : k_cut + 1] / box, axis=-1)
+            E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
+            e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
             e_ac = (s_xc2 / fs).reshape(shape) + intra
             e_high = np.maximum(e_ac - e_low, 0.0)
         silent = e_low <= _REL_ENERGY_FLOOR * total
@@ -428,15 +428,27 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     return out
 
 
-def _bin_energies(xc, n, fs):
+def _bin_energies(xc, n, fs, n_bins=None):
     """One-sided energy per DFT bin (N^2 m^2 s) of the rows of ``xc``, scaled by Parseval so
-    that the bins add up to ``sum(xc^2) / fs``."""
+    that the bins add up to ``sum(xc^2) / fs``; only the first ``n_bins`` when given."""
     X = np.fft.rfft(xc, axis=-1)
+    n_all = X.shape[-1]
+    if n_bins is not None:
+        X = X[..., :n_bins]
     w = np.full(X.shape[-1], 2.0)
     w[0] = 1.0
-    if n % 2 == 0:
+    if n % 2 == 0 and X.shape[-1] == n_all:
         w[-1] = 1.0
     return w * (X.real**2 + X.imag**2) / (n * fs)
+
+
+@functools.lru_cache(maxsize=32)
+def _box_response(n, k_cut):
+    """``|H(f_k)|^2 = sinc(k / n)^2`` (-) of the bin mean for bins k = 1 .. k_cut of an
+    n-sample record; kept: a tuning run asks for the same few thousands of times."""
+    box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2
+    box.flags.writeable = False
+    return box
 
 
 @jit
