@@ -399,10 +399,12 @@ assert np.all(F < obj.PENALTY_THD) and np.all((X >= xl) & (X <= xu))
 assert iae_floor <= F[:, 0].min() <= 1.05 * iae_floor
 
 # %% [markdown]
-# The front is narrow in f1: its fast end lies within a few per cent of the floor
-# `sum d²/(2 w_max)`, its slow end about ten per cent above it. The IAE is decided by the
-# speed limit, not by the gains; what the gains still decide is how the rotor *arrives*:
-# braking late and hard (large `kp`: solution 1) or earlier and softer (solution `m`).
+# The fast end of the front lies within a few per cent of the floor `sum d²/(2 w_max)`,
+# on every run: there the IAE is decided by the speed limit, not by the gains. How far
+# the slow end reaches is the run's: from a fraction of a per cent to some 60 % above the
+# fast end over seeds (lecture 5 tabulates it), the far end being badly damped gains
+# (section 10). What the gains decide is how the rotor *arrives*: braking late and hard
+# (large `kp`: solution 1) or earlier and softer, and at the slow end with overshoot.
 #
 # ## 8. Hypervolume per generation
 #
@@ -562,11 +564,11 @@ if not QUICK:  # the full run's front
 #
 # f2 is `sqrt(E_high / E_low)`: the torque energy above 50 Hz over that below
 # (`objectives.torque_distortion`, the paper's "THD of the torque" made precise for a
-# torque that has no fundamental). The values on the front, about 2 to 4, say that more
-# energy lies above 50 Hz than below. Is that ripple: commutation (at `6 p w / 2 pi` =
-# 668 Hz at 100 rad/s), PWM (20 kHz), speed-loop ringing? We split the energy of the
-# three solutions into bands. The torque is simulated again with 10 µs bins
-# (`dt_out = 1e-5`) so that the bins resolve the PWM; the energy *inside* the bins
+# torque that has no fundamental). The values on the front, mostly above 1 (the table
+# below), say that more energy lies above 50 Hz than below. Is that ripple: commutation
+# (at `6 p w / 2 pi` = 668 Hz at 100 rad/s), PWM (20 kHz), speed-loop ringing? We split
+# the energy of the three solutions into bands. The torque is simulated again with 10 µs
+# bins (`dt_out = 1e-5`) so that the bins resolve the PWM; the energy *inside* the bins
 # (above 50 kHz) comes from the exact bin means of torque².
 
 # %%
@@ -759,13 +761,13 @@ panel
 #   sorted into fronts and truncated by rank, then crowding distance, whose boundary
 #   points are infinite (the paper's equation omits this rule).
 # * The search box comes from the speed loop: crossover at a third of its bandwidth.
-# * The six-step front is narrow in f1: the speed limit sets a floor
-#   `sum d²/(2 w_max)`, a few per cent below its fastest solution.
+# * The speed limit sets a floor `sum d²/(2 w_max)` under f1, a few per cent below the
+#   front's fastest solution; how far the front reaches beyond it is the run's.
 # * The torque energy above 50 Hz is mostly the motion's acceleration pulses, not
 #   commutation or PWM ripple; a perfectly smooth time-optimal move has a *higher* f2
-#   than the front. Every solution holds the final position to a micro-radian, so the
-#   paper's "lowest steady-state error" ranks nothing; the damping of the min-f2 end is
-#   read off `ζ = kp / (2 sqrt(ki (1 + kd)))` of the run.
+#   than the front. The min-f2 end is the less damped one (smaller
+#   `ζ = kp / (2 sqrt(ki (1 + kd)))`, more overshoot, on every run of the seed study):
+#   the paper's "lowest steady-state error" and "improved damping" for it do not hold.
 #
 # ## Exercise: move the floor
 #
