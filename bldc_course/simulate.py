@@ -70,7 +70,8 @@ class Series(dict):
 
     def row(self, k):
         """The series of candidate k (1-D arrays)."""
-        return Series({n: v[k] for n, v in self.items()}, self.pole_pairs)
+        return Series(dict(zip(self.keys(), [v[k] for v in self.values()], strict=True)),
+                      self.pole_pairs)  # fmt: skip
 
 
 @dataclass
@@ -170,6 +171,10 @@ def _check_duration(duration, drive):
 
 
 def _finite(name, value, lo=None, hi=None):
+    if type(value) is float or type(value) is int:  # the common case, without array reductions
+        v = float(value)
+        if math.isfinite(v) and (lo is None or v >= lo) and (hi is None or v <= hi):
+            return np.asarray(v)
     a = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(a)):
         raise ParameterError(f"{name} = {value!r}: must be finite numbers")
@@ -178,15 +183,21 @@ def _finite(name, value, lo=None, hi=None):
     return a
 
 
+@functools.lru_cache(maxsize=8)
+def _constant(value, n):
+    """An array of n equal values, kept: only the kernel sees it, and reads it. (Not
+    marked read-only: numba would compile the kernel a second time for that type.)"""
+    return np.full(n, value)
+
+
 def _load_profile(load_torque, n_periods, T):
     if callable(load_torque):
         tk = np.arange(n_periods) * T  # only here: for a constant load it cost 4 % of the call
         TL = np.asarray(load_torque(tk), dtype=float) * np.ones(n_periods)
-    else:
-        TL = np.full(n_periods, float(_finite("load_torque", load_torque)))
-    if not np.all(np.isfinite(TL)):
-        raise ParameterError("load_torque: the profile contains NaN or inf")
-    return TL
+        if not np.all(np.isfinite(TL)):
+            raise ParameterError("load_torque: the profile contains NaN or inf")
+        return TL
+    return _constant(float(_finite("load_torque", load_torque)), n_periods)  # checked finite
 
 
 def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0=0.0,
@@ -261,14 +272,20 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
 def make_result(P, out, en, st, n_out, single, settings) -> Result:
     """Package kernel arrays as a :class:`Result`."""
     dt_out = P[K.P_DTOUT]
-    t = np.arange(n_out) * dt_out
+    t = np.arange(n_out, dtype=float)
+    t *= dt_out  # in place: one array, not two
+    # the channel views by iterating over the channel axis (made in C, not one index each);
+    # 1-D views of the one candidate when single
+    chans = out[0] if single else out.transpose(1, 0, 2)
     series = Series(
-        {name: out[:, k] for k, name in enumerate(K.CHANNELS) if name not in Series.DERIVED},
+        {name: v for name, v in zip(K.CHANNELS, chans, strict=True)
+         if name not in Series.DERIVED},
         pole_pairs=int(P[K.P_P]),
-    )
+    )  # fmt: skip
     # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque is
     # ~0 (differences of ~1e-20): no bin has a negative variance
-    series["torque_sq_mean"] = np.maximum(series["torque_sq_mean"], series["torque_mean"] ** 2)
+    sq = series["torque_sq_mean"]
+    np.maximum(sq, series["torque_mean"] ** 2, out=sq)  # in place: a view of out
     energy = {
         "dc": en[:, K.E_DC],
         "copper": en[:, K.E_CU],
@@ -296,7 +313,6 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
         "n_intervals": st[:, K.S_NINT],
     }
     if single:
-        series = series.row(0)
         energy = {k: v[0] for k, v in energy.items()}
         stats = {k: v[0] for k, v in stats.items()}
     return Result(
@@ -403,7 +419,7 @@ def run_open_loop(
     cpar = np.zeros(ctl.N_CPAR)
     cpar[ctl.C_MODE] = ctl.MODE_OPEN
     cpar[ctl.C_ANGLE_COMP] = 1.0 if angle_compensation else 0.0
-    ref = np.zeros(n_per)
+    ref = _constant(0.0, n_per)
     out, en, st = run_kernel(P, cpar, gains, TL, ref, n_out)
     settings = {
         "scheme": scheme,
@@ -639,15 +655,26 @@ def _closed_cpar(scheme, mode, spd, cur, loop, drive, Tf_default):
     return cpar
 
 
+@functools.lru_cache(maxsize=8)
+def _default(cls):
+    """The default instance of a frozen settings class, built (and validated) once."""
+    return cls()
+
+
+@functools.lru_cache(maxsize=32)
+def _with_fidelity(cfg, inverter):
+    return cfg.replace(fidelity=inverter)
+
+
 def _resolve(motor, drive, cfg, loop, inverter, scheme):
-    motor = motor or MotorPars()
-    drive = drive or DrivePars()
-    cfg = cfg or SimCfg()
-    loop = loop or LoopCfg()
+    motor = motor or _default(MotorPars)
+    drive = drive or _default(DrivePars)
+    cfg = cfg or _default(SimCfg)
+    loop = loop or _default(LoopCfg)
     if inverter is not None:
         if inverter not in FIDELITIES:
             raise ParameterError(f"inverter = {inverter!r}: allowed are {', '.join(FIDELITIES)}")
-        cfg = cfg.replace(fidelity=inverter)
+        cfg = _with_fidelity(cfg, inverter)
     if scheme not in SCHEMES:
         raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
     return motor, drive, cfg, loop

@@ -338,3 +338,17 @@ def test_inlined_one_minus_exp_is_expm1_to_rounding():
     for y in np.concatenate([np.linspace(1e-12, 0.35, 2001), [0.3500001, 0.6, 1.0]]):
         ref = -math.expm1(-y)
         assert abs(_one_minus_exp(y) - ref) <= 4.5e-16 * ref, y
+
+
+def test_every_job_runs_the_one_compiled_kernel():
+    """Open loop (both fidelities, cached constant inputs) and closed loop call the kernel
+    with the same array types, so it is compiled once: a second signature (e.g. a
+    read-only input array) would cost students a second compilation of the kernel."""
+    import bldc_course.kernel as K
+    from bldc_course.simulate import default_trajectory, simulate
+
+    run_open_loop("six-step", duty=0.6, duration=0.002)
+    run_open_loop("six-step", duty=0.6, duration=0.002, inverter="average")
+    run_open_loop("foc", v_dq=(0.0, 2.0), duration=0.002, load_torque=lambda t: 0.0 * t)
+    simulate("six-step", trajectory=default_trajectory(), duration=0.05)
+    assert len(K.run_batch.signatures) == 1, K.run_batch.signatures
