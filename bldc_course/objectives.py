@@ -142,23 +142,27 @@ def iae(t, reference, measured):
             f"reference has {r.shape[0]} rows and measured {m.shape[0]}: must be equal "
             "(or give a 1-D reference shared by all rows)"
         )
-    with np.errstate(invalid="ignore", over="ignore"):
-        e = r - m
-    if e.ndim == 1:
-        return float(_iae_rows(dt, e.reshape(1, -1))[0])
-    return _iae_rows(dt, np.ascontiguousarray(e))
+    out = _iae_rows(dt, np.atleast_2d(r), np.atleast_2d(m))
+    if r.ndim == 1 and m.ndim == 1:
+        return float(out[0])
+    return out
 
 
 @jit
-def _iae_rows(dt, e):
-    """The integral of |e| per row of ``e`` (k, n) over intervals ``dt`` (n - 1,), with e
-    linear between samples (compiled: one pass instead of a dozen array operations)."""
-    out = np.empty(e.shape[0])
-    for j in range(e.shape[0]):
+def _iae_rows(dt, r, m):
+    """The integral of |r - m| per row over intervals ``dt`` (n - 1,), with the error
+    linear between samples; ``r`` has one row (shared) or as many as ``m`` (k, n).
+    Compiled: one pass instead of a dozen array operations, and no error array. No
+    checks: :func:`iae` makes them, and the simulation calls this on its own samples."""
+    k = max(r.shape[0], m.shape[0])
+    out = np.empty(k)
+    for j in range(k):
+        jr = j if r.shape[0] > 1 else 0
+        jm = j if m.shape[0] > 1 else 0
         acc = 0.0
-        for i in range(e.shape[1] - 1):
-            x0 = e[j, i]
-            x1 = e[j, i + 1]
+        for i in range(m.shape[1] - 1):
+            x0 = r[jr, i] - m[jm, i]
+            x1 = r[jr, i + 1] - m[jm, i + 1]
             a0 = abs(x0)
             a1 = abs(x1)
             if (x0 < 0.0 < x1) or (x1 < 0.0 < x0):
@@ -400,25 +404,8 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
                 raise ValueError(
                     f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
                 )
-            x2 = np.ascontiguousarray(x.reshape(-1, n))
-            mean, s_x2, s_xc2, s_var, bad = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
-            if np.any(bad >= 0):
-                j = int(np.argmax(bad >= 0))
-                idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
-                raise ValueError(
-                    f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
-                    f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
-                    "square of the bin mean"
-                )
-            shape = x.shape[:-1]
-            intra = (s_var / fs).reshape(shape)
-            total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
-            xc = x2 - mean[:, None]
-            # only the low band is needed: the high band is the rest of the AC energy
-            E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
-            e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
-            e_ac = (s_xc2 / fs).reshape(shape) + intra
-            e_high = np.maximum(e_ac - e_low, 0.0)
+            out = _distortion_binned(x, sq, fs, k_cut)
+            return float(out) if out.ndim == 0 else out
         silent = e_low <= _REL_ENERGY_FLOOR * total
         ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
         out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
@@ -426,6 +413,38 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     if out.ndim == 0:
         return float(out)
     return out
+
+
+def _distortion_binned(x, sq, fs, k_cut):
+    """f2 (-) per row of the bin means ``x`` and ``sq`` (torque and torque^2, same shape,
+    ``(n,)`` or ``(k, n)``) at rate ``fs`` (Hz), low band up to bin ``k_cut``: the
+    ``torque_sq`` branch of :func:`torque_distortion`, which checks the arguments; the
+    simulation calls this on its own bins. Raises on a bin with ``sq < x**2``."""
+    n = x.shape[-1]
+    with np.errstate(invalid="ignore", over="ignore"):
+        x2 = np.ascontiguousarray(x.reshape(-1, n))
+        mean, s_x2, s_xc2, s_var, bad = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
+        if np.any(bad >= 0):
+            j = int(np.argmax(bad >= 0))
+            idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
+            raise ValueError(
+                f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
+                f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
+                "square of the bin mean"
+            )
+        shape = x.shape[:-1]
+        intra = (s_var / fs).reshape(shape)
+        total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
+        xc = x2 - mean[:, None]
+        # only the low band is needed: the high band is the rest of the AC energy
+        E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
+        e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
+        e_ac = (s_xc2 / fs).reshape(shape) + intra
+        e_high = np.maximum(e_ac - e_low, 0.0)
+        silent = e_low <= _REL_ENERGY_FLOOR * total
+        ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
+        out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
+        return np.where(np.isfinite(total), out, np.nan)
 
 
 def _bin_energies(xc, n, fs, n_bins=None):

@@ -859,13 +859,17 @@ def simulate(
     th_ref = res.series["theta_ref"]
     th = res.series["theta_m"]
     ok = ~res.stats["failed"]
+    # obj.iae and obj.torque_distortion without their argument checks (the samples are
+    # this function's own, the cutoff was checked above): the same arithmetic, to the bit
+    fs = float(1.0 / dt_out)
+    n_bins = n_out - 1
     with np.errstate(all="ignore"):
-        f1 = obj.iae(t, th_ref, th)
-        f2 = obj.torque_distortion(
+        f1 = obj._iae_rows(np.diff(t), th_ref, th)
+        f2 = obj._distortion_binned(
             res.series["torque_mean"][:, 1:],
-            1.0 / dt_out,
-            fc,
-            torque_sq=res.series["torque_sq_mean"][:, 1:],
+            res.series["torque_sq_mean"][:, 1:],
+            fs,
+            math.floor(fc * n_bins / fs + 1e-9),
         )
     f1, f2, failed = obj.safe_objectives(f1, f2, ok)
     final = np.abs(th_ref[:, -1] - th[:, -1])
