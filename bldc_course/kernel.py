@@ -376,11 +376,16 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     thm = th / p
     if q_enc > 0.0:
         thm = math.floor(thm / q_enc + 0.5) * q_enc
+    # six-step open loop: one fixed duty for the whole run, so the controller is not
+    # sampled per period (FOC's open-loop voltages turn with the rotor and are)
+    fixed_cmd = c[ctl.C_MODE] < 0.5 and scheme == SCHEME_SIX_STEP
     if c[ctl.C_MODE] < 0.5:
         # open loop: the fixed command applies from the first period
         cs, cmd[0], cmd[1], cmd[2] = ctl.step(
             cs, c, scheme, T, p, g0, g1, g2, 0.0, 0.0, 0.0, w, th, thm, ref[0], 0
         )
+        for j in range(3):
+            cmd_next[j] = cmd[j]
     # closed loop: nothing has been computed before the first sample, the command of
     # period 0 is zero
     _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
@@ -405,7 +410,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         t = k * T
         # sample the plant and the reference at the start of period k; the command
         # computed from them is applied in period k + 1
-        if k + 1 < nper:
+        if k + 1 < nper and not fixed_cmd:
             thm = th / p
             if q_enc > 0.0:
                 thm = math.floor(thm / q_enc + 0.5) * q_enc
