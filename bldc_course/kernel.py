@@ -431,7 +431,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
             )
         nsub = 0
         duty = 0.0
-        legs_phase = -1  # a new duty: six-step leg commands again
+        if not fixed_cmd:
+            legs_phase = -1  # a new duty: six-step leg commands again
         if scheme == SCHEME_SIX_STEP:
             duty = min(1.0, max(-1.0, cmd[0]))
             if fid == 1:
