@@ -286,6 +286,8 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     # ~0 (differences of ~1e-20): no bin has a negative variance
     sq = series["torque_sq_mean"]
     np.maximum(sq, series["torque_mean"] ** 2, out=sq)  # in place: a view of out
+    if single:
+        return _single_result(P, t, series, en[0].tolist(), st[0].tolist(), settings)
     energy = {
         "dc": en[:, K.E_DC],
         "copper": en[:, K.E_CU],
@@ -312,9 +314,6 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
         "failed": st[:, K.S_FAIL] > 0,
         "n_intervals": st[:, K.S_NINT],
     }
-    if single:
-        energy = {k: v[0] for k, v in energy.items()}
-        stats = {k: v[0] for k, v in stats.items()}
     return Result(
         t=t,
         series=series,
@@ -323,6 +322,45 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
         window=(P[K.P_TSTAT], t[-1] if n_out else 0.0),
         settings=settings,
         single=single,
+    )
+
+
+def _single_result(P, t, series, e, s, settings) -> Result:
+    """:func:`make_result` for one candidate: the same figures from Python floats (the same
+    IEEE arithmetic as the array code above, without a dozen numpy calls on 1-element
+    arrays, which cost a tenth of an averaged simulation's wall time)."""
+    energy = {
+        "dc": e[K.E_DC],
+        "copper": e[K.E_CU],
+        "friction": e[K.E_FR],
+        "load": e[K.E_LOAD],
+        "kinetic": e[K.E_KIN1] - e[K.E_KIN0],
+        "magnetic": e[K.E_MAG1] - e[K.E_MAG0],
+    }
+    energy["residual"] = energy["dc"] - sum(
+        energy[k] for k in ("copper", "friction", "load", "kinetic", "magnetic")
+    )
+    tw = max(s[K.S_TWIN], 1e-300)
+    tm = s[K.S_TEINT] / tw
+    tms = s[K.S_TE2INT] / tw
+    var = max(tms - tm * tm, 0.0)
+    stats = {
+        "speed_mean": s[K.S_WINT] / tw,
+        "current_peak": s[K.S_IPEAK],
+        "torque_mean": tm,
+        "torque_rms": math.sqrt(tms) if tms >= 0.0 else math.nan,
+        "torque_ripple": math.sqrt(var) / abs(tm) if abs(tm) > 0.0 else math.inf,
+        "failed": s[K.S_FAIL] > 0,
+        "n_intervals": s[K.S_NINT],
+    }
+    return Result(
+        t=t,
+        series=series,
+        energy=energy,
+        stats=stats,
+        window=(P[K.P_TSTAT], t[-1] if t.size else 0.0),
+        settings=settings,
+        single=True,
     )
 
 

@@ -352,3 +352,17 @@ def test_every_job_runs_the_one_compiled_kernel():
     run_open_loop("foc", v_dq=(0.0, 2.0), duration=0.002, load_torque=lambda t: 0.0 * t)
     simulate("six-step", trajectory=default_trajectory(), duration=0.05)
     assert len(K.run_batch.signatures) == 1, K.run_batch.signatures
+
+
+def test_a_single_candidate_reports_the_figures_of_its_batch_row():
+    """One candidate's energies and statistics (Python floats) equal those of the same
+    candidate in a batch (arrays), to the bit: the two are formed by separate code."""
+    one = run_open_loop("six-step", duty=0.6, duration=0.05, load_torque=0.01)
+    two = run_open_loop("six-step", duty=[0.6, 0.3], duration=0.05, load_torque=0.01)
+    assert one.stats.keys() == two.stats.keys() and one.energy.keys() == two.energy.keys()
+    for k, v in one.stats.items():
+        assert v == two.stats[k][0], k
+    for k, v in one.energy.items():
+        assert v == two.energy[k][0], k
+    np.testing.assert_array_equal(one.t, two.t)
+    np.testing.assert_array_equal(one.torque_sq_mean, two.torque_sq_mean[0])
