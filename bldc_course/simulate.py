@@ -786,9 +786,9 @@ def simulate_speed(
     out, en, st = run_kernel(P, cpar, gains, np.ascontiguousarray(TL), ref, n_out)
     settings = {"scheme": scheme, "fidelity": cfg.fidelity, "speed_gains": g.tolist(),
                 "current_gains": cur.tolist(), "duration": n_per * T}  # fmt: skip
-    res = make_result(P, out, en, st, n_out, single=False, settings=settings)
+    res = make_result(P, out, en, st, n_out, single=single, settings=settings)
     res.objectives = {}
-    return _squeeze(res) if single else res
+    return res
 
 
 def simulate(
@@ -892,11 +892,13 @@ def simulate(
         "loop": loop.__dict__,
         "gains_source": dflt["source"],
     }
-    res = make_result(P, out, en, st, n_out, single=False, settings=settings)
+    res = make_result(P, out, en, st, n_out, single=single, settings=settings)
+    # the objectives from the batch-shaped samples (views of out; make_result has clamped
+    # the torque^2 bins in place)
     t = res.t
-    th_ref = res.series["theta_ref"]
-    th = res.series["theta_m"]
-    ok = ~res.stats["failed"]
+    th_ref = out[:, K.CH_REF]
+    th = out[:, K.CH_TH]
+    ok = ~(st[:, K.S_FAIL] > 0)
     # obj.iae and obj.torque_distortion without their argument checks (the samples are
     # this function's own, the cutoff was checked above): the same arithmetic, to the bit
     fs = float(1.0 / dt_out)
@@ -904,8 +906,8 @@ def simulate(
     with np.errstate(all="ignore"):
         f1 = obj._iae_rows(np.diff(t), th_ref, th)
         f2 = obj._distortion_binned(
-            res.series["torque_mean"][:, 1:],
-            res.series["torque_sq_mean"][:, 1:],
+            out[:, K.CH_TEM, 1:],
+            out[:, K.CH_TE2, 1:],
             fs,
             math.floor(fc * n_bins / fs + 1e-9),
         )
@@ -913,17 +915,7 @@ def simulate(
     final = np.abs(th_ref[:, -1] - th[:, -1])
     final = np.where(failed | ~np.isfinite(final), obj.PENALTY_IAE, final)
     res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
-    res.settings["position_gains"] = pos.tolist()
     if single:
-        res = _squeeze(res)
-    return res
-
-
-def _squeeze(res: Result) -> Result:
-    """The single-candidate view of a batch-of-one result."""
-    res.series = res.series.row(0)
-    res.energy = {k: v[0] for k, v in res.energy.items()}
-    res.stats = {k: v[0] for k, v in res.stats.items()}
-    res.objectives = {k: v[0] for k, v in res.objectives.items()}
-    res.single = True
+        res.objectives = {k: v[0] for k, v in res.objectives.items()}
+    res.settings["position_gains"] = pos.tolist()
     return res

@@ -366,3 +366,20 @@ def test_a_single_candidate_reports_the_figures_of_its_batch_row():
         assert v == two.energy[k][0], k
     np.testing.assert_array_equal(one.t, two.t)
     np.testing.assert_array_equal(one.torque_sq_mean, two.torque_sq_mean[0])
+
+
+def test_a_single_closed_loop_candidate_reports_its_batch_row():
+    """The same for the cascade: objectives, statistics and energies of one gain set equal
+    those of its row in a batch, to the bit."""
+    from bldc_course.simulate import default_gains, default_trajectory, simulate
+
+    tr = default_trajectory()
+    g = default_gains("six-step")["position"]
+    one = simulate("six-step", g, trajectory=tr, duration=0.3)
+    two = simulate("six-step", [g, 0.8 * np.asarray(g)], trajectory=tr, duration=0.3)
+    for a, b in ((one.objectives, two.objectives), (one.stats, two.stats),
+                 (one.energy, two.energy)):  # fmt: skip
+        assert a.keys() == b.keys()
+        for k, v in a.items():
+            assert v == b[k][0], k
+    np.testing.assert_array_equal(one.theta_m, two.theta_m[0])
