@@ -155,8 +155,8 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
 
     One source, compiled twice: inlined into the kernel for the first pass, and called
     for the rare second (after a cut to below half of ``h``). Written as a loop of two
-    passes, both in the kernel, it cost 10-12 % of six-step's time (the loop kept
-    registers and the second copy live on every interval).
+    passes, both in the kernel, it cost 4 % of six-step's time and 6 % of the average
+    fidelity's (the loop kept registers and the second copy live on every interval).
     """
     p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta = kc
     wm = w + 0.5 * h * acc
