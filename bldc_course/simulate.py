@@ -70,8 +70,7 @@ class Series(dict):
 
     def row(self, k):
         """The series of candidate k (1-D arrays)."""
-        return Series(dict(zip(self.keys(), [v[k] for v in self.values()], strict=True)),
-                      self.pole_pairs)  # fmt: skip
+        return Series({n: v[k] for n, v in self.items()}, self.pole_pairs)
 
 
 @dataclass
@@ -286,34 +285,16 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     # ~0 (differences of ~1e-20): no bin has a negative variance
     sq = series["torque_sq_mean"]
     np.maximum(sq, series["torque_mean"] ** 2, out=sq)  # in place: a view of out
+    # the figures per candidate from Python floats: the same IEEE arithmetic as numpy's,
+    # without a dozen numpy calls on arrays of a few elements (they cost a tenth of an
+    # averaged simulation's wall time)
+    rows = [_figures(e, s) for e, s in zip(en.tolist(), st.tolist(), strict=True)]
     if single:
-        return _single_result(P, t, series, en[0].tolist(), st[0].tolist(), settings)
-    energy = {
-        "dc": en[:, K.E_DC],
-        "copper": en[:, K.E_CU],
-        "friction": en[:, K.E_FR],
-        "load": en[:, K.E_LOAD],
-        "kinetic": en[:, K.E_KIN1] - en[:, K.E_KIN0],
-        "magnetic": en[:, K.E_MAG1] - en[:, K.E_MAG0],
-    }
-    energy["residual"] = energy["dc"] - sum(
-        energy[k] for k in ("copper", "friction", "load", "kinetic", "magnetic")
-    )
-    tw = np.maximum(st[:, K.S_TWIN], 1e-300)
-    tm = st[:, K.S_TEINT] / tw
-    tms = st[:, K.S_TE2INT] / tw
-    var = np.maximum(tms - tm * tm, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ripple = np.where(np.abs(tm) > 0, np.sqrt(var) / np.abs(tm), np.inf)
-    stats = {
-        "speed_mean": st[:, K.S_WINT] / tw,
-        "current_peak": st[:, K.S_IPEAK],
-        "torque_mean": tm,
-        "torque_rms": np.sqrt(tms),
-        "torque_ripple": ripple,
-        "failed": st[:, K.S_FAIL] > 0,
-        "n_intervals": st[:, K.S_NINT],
-    }
+        energy, stats = rows[0]
+    else:  # one array per figure (the names and types of an all-zero row if the batch is empty)
+        e0, s0 = rows[0] if rows else _figures([0.0] * K.N_E, [0.0] * K.N_S)
+        energy = {k: np.array([r[0][k] for r in rows], dtype=type(v)) for k, v in e0.items()}
+        stats = {k: np.array([r[1][k] for r in rows], dtype=type(v)) for k, v in s0.items()}
     return Result(
         t=t,
         series=series,
@@ -325,10 +306,9 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
     )
 
 
-def _single_result(P, t, series, e, s, settings) -> Result:
-    """:func:`make_result` for one candidate: the same figures from Python floats (the same
-    IEEE arithmetic as the array code above, without a dozen numpy calls on 1-element
-    arrays, which cost a tenth of an averaged simulation's wall time)."""
+def _figures(e, s):
+    """Energies (J) and statistics of one candidate from its rows of the kernel's ``en``
+    and ``st`` (lists of floats): ``(energy, stats)`` as :class:`Result` documents them."""
     energy = {
         "dc": e[K.E_DC],
         "copper": e[K.E_CU],
@@ -353,15 +333,7 @@ def _single_result(P, t, series, e, s, settings) -> Result:
         "failed": s[K.S_FAIL] > 0,
         "n_intervals": s[K.S_NINT],
     }
-    return Result(
-        t=t,
-        series=series,
-        energy=energy,
-        stats=stats,
-        window=(P[K.P_TSTAT], t[-1] if t.size else 0.0),
-        settings=settings,
-        single=True,
-    )
+    return energy, stats
 
 
 def run_open_loop(

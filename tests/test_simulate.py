@@ -356,7 +356,7 @@ def test_every_job_runs_the_one_compiled_kernel():
 
 def test_a_single_candidate_reports_the_figures_of_its_batch_row():
     """One candidate's energies and statistics (Python floats) equal those of the same
-    candidate in a batch (arrays), to the bit: the two are formed by separate code."""
+    candidate in a batch (arrays), to the bit, and have the same names."""
     one = run_open_loop("six-step", duty=0.6, duration=0.05, load_torque=0.01)
     two = run_open_loop("six-step", duty=[0.6, 0.3], duration=0.05, load_torque=0.01)
     assert one.stats.keys() == two.stats.keys() and one.energy.keys() == two.energy.keys()
