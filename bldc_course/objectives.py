@@ -390,7 +390,7 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     x = _signal("torque", torque, finite=False)
     n = x.shape[-1]
     f_cut, fs = check_cutoff(f_cut, fs, n)
-    k_cut = math.floor(f_cut * n / fs + 1e-9)  # highest bin index in the low band
+    k_cut = _low_band_top(f_cut, fs, n)
     with np.errstate(invalid="ignore", over="ignore"):
         if torque_sq is None:
             xc = x - np.mean(x, axis=-1, keepdims=True)
@@ -404,22 +404,42 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
                 raise ValueError(
                     f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
                 )
-            out = _distortion_binned(x, sq, fs, k_cut)
-            return float(out) if out.ndim == 0 else out
-        silent = e_low <= _REL_ENERGY_FLOOR * total
-        ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
-        out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
-        out = np.where(np.isfinite(total), out, np.nan)
+            e_low, e_high, total = _binned_energies(x, sq, fs, k_cut)
+        out = _f2_of(e_low, e_high, total)
     if out.ndim == 0:
         return float(out)
     return out
 
 
+def _low_band_top(f_cut, fs, n):
+    """Highest DFT bin index (-) in the low band ``0 < f <= f_cut`` (Hz) of an n-sample
+    record at rate fs (Hz)."""
+    return math.floor(f_cut * n / fs + 1e-9)
+
+
+def _f2_of(e_low, e_high, total):
+    """f2 from the low- and high-band energies and the record's total energy (with DC,
+    the scale of rounding; N^2 m^2 s): the penalty for a silent record, NaN for a
+    non-finite one (see :func:`torque_distortion`)."""
+    silent = e_low <= _REL_ENERGY_FLOOR * total
+    ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
+    out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
+    return np.where(np.isfinite(total), out, np.nan)
+
+
 def _distortion_binned(x, sq, fs, k_cut):
-    """f2 (-) per row of the bin means ``x`` and ``sq`` (torque and torque^2, same shape,
-    ``(n,)`` or ``(k, n)``) at rate ``fs`` (Hz), low band up to bin ``k_cut``: the
-    ``torque_sq`` branch of :func:`torque_distortion`, which checks the arguments; the
-    simulation calls this on its own bins. Raises on a bin with ``sq < x**2``."""
+    """f2 (-) per row of the bin means ``x`` and ``sq`` at rate ``fs`` (Hz), low band up
+    to bin ``k_cut``, without the argument checks of :func:`torque_distortion`: the
+    simulation calls this on its own bins."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        return _f2_of(*_binned_energies(x, sq, fs, k_cut))
+
+
+def _binned_energies(x, sq, fs, k_cut):
+    """``(e_low, e_high, total)`` (N^2 m^2 s) per row of the bin means ``x`` and ``sq``
+    (torque and torque^2, same shape, ``(n,)`` or ``(k, n)``) at rate ``fs`` (Hz), low
+    band up to bin ``k_cut``: the ``torque_sq`` branch of :func:`torque_distortion`.
+    Raises on a bin with ``sq < x**2``."""
     n = x.shape[-1]
     with np.errstate(invalid="ignore", over="ignore"):
         x2 = np.ascontiguousarray(x.reshape(-1, n))
@@ -440,11 +460,7 @@ def _distortion_binned(x, sq, fs, k_cut):
         E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
         e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
         e_ac = (s_xc2 / fs).reshape(shape) + intra
-        e_high = np.maximum(e_ac - e_low, 0.0)
-        silent = e_low <= _REL_ENERGY_FLOOR * total
-        ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
-        out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
-        return np.where(np.isfinite(total), out, np.nan)
+        return e_low, np.maximum(e_ac - e_low, 0.0), total
 
 
 def _bin_energies(xc, n, fs, n_bins=None):

@@ -840,8 +840,8 @@ def simulate(
     dur = n_per * T
     n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
     try:  # the check torque_distortion makes on the bins, before the cost of the run
-        fc = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut, 1.0 / dt_out,
-                              n_out - 1)[0]  # fmt: skip
+        fc, fs = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut,
+                                  1.0 / dt_out, n_out - 1)  # fmt: skip
     except ValueError as err:
         raise ParameterError(
             f"duration = {duration!r} s, dt_out = {dt_out!r} s: the torque objective f2 "
@@ -873,15 +873,13 @@ def simulate(
     ok = ~(st[:, K.S_FAIL] > 0)
     # obj.iae and obj.torque_distortion without their argument checks (the samples are
     # this function's own, the cutoff was checked above): the same arithmetic, to the bit
-    fs = float(1.0 / dt_out)
-    n_bins = n_out - 1
     with np.errstate(all="ignore"):
         f1 = obj._iae_rows(np.diff(t), th_ref, th)
         f2 = obj._distortion_binned(
             out[:, K.CH_TEM, 1:],
             out[:, K.CH_TE2, 1:],
             fs,
-            math.floor(fc * n_bins / fs + 1e-9),
+            obj._low_band_top(fc, fs, n_out - 1),
         )
     f1, f2, failed = obj.safe_objectives(f1, f2, ok)
     final = np.abs(th_ref[:, -1] - th[:, -1])
