@@ -154,9 +154,11 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     ``exp(-h/tau)`` when a diode conducts (-1 otherwise).
 
     One source, compiled twice: inlined into the kernel for the first pass, and called
-    for the rare second (after a cut to below half of ``h``). Written as a loop of two
-    passes, both in the kernel, it cost 4 % of six-step's time and 6 % of the average
-    fidelity's (the loop kept registers and the second copy live on every interval).
+    for the second (after a cut to below half of ``h``: about one six-step interval in
+    five, mostly a floating phase's diode current dying early in the on-time). Written
+    as a loop of two passes, both in the kernel, it cost 4 % of six-step's time and 6 %
+    of the average fidelity's (the loop kept registers and the second copy live on every
+    interval).
     """
     p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta = kc
     wm = w + 0.5 * h * acc
@@ -602,7 +604,8 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     )  # fmt: skip
                     if hnew < 0.5 * h:
                         # an event cut the interval to less than half: freeze again for
-                        # the shorter one (rare: a called function, off the common path)
+                        # the shorter one (a called function: its code stays off the
+                        # registers of the first pass)
                         hp = hnew
                         (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1,
                          u2, vn, hnew, ev, evx, Eh) = _interval_pass_again(
