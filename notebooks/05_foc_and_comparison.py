@@ -634,9 +634,9 @@ display(Markdown("\n".join(rows)))
 #    limit, not the scheme.
 # 3. **Broader front.** *Not decidable from one run*, for the reason of point 1: the
 #    breadth of a 300-evaluation front in f2 is set by how far the search got towards
-#    low `kp`. FOC does offer the cheaper trade-off in both runs: its f2 falls by more
-#    than a quarter for an IAE cost below 1 %, in the spirit of the paper's remark that
-#    balanced solutions are "more readily attainable".
+#    low `kp`. FOC does offer the cheaper trade-off in this run (checked below): its f2
+#    falls by more than a quarter for an IAE cost below 1 %, in the spirit of the
+#    paper's remark that balanced solutions are "more readily attainable".
 # 4. **Zero steady-state error of the chosen FOC solutions.** *Confirmed*: integral
 #    action and a well-damped loop end every hold within a micro-radian.
 # 5. **Fig. 11: FOC ripple higher, more irregular and persistent.** Here the paper
@@ -748,12 +748,16 @@ rows = [
     "f1 change, worst of +-20 % (%) | f2 change, worst (%) |",
     "|---" * 6 + "|",
 ]
+worst = {}  # per scheme: the largest relative change of f1 and of f2 of each solution
 for key, (_G, nominal, loaded, moved) in robust.items():
+    worst[key] = [
+        np.max([np.abs(m[o] / nominal.objectives[o] - 1) for m in moved.values()], axis=0)
+        for o in ("iae", "thd")
+    ]
     e = loaded.theta_ref - loaded.theta_m
     after = loaded.t >= t_load
     for j, k in enumerate(keys):
-        d1 = max(abs(m["iae"][j] / nominal.objectives["iae"][j] - 1) for m in moved.values())
-        d2 = max(abs(m["thd"][j] / nominal.objectives["thd"][j] - 1) for m in moved.values())
+        d1, d2 = worst[key][0][j], worst[key][1][j]
         rows.append(
             f"| {key} | {k} | {1e3 * np.abs(e[j, after]).max():.2f} | "
             f"{abs(e[j, -1]):.1e} | {100 * d1:.2f} | {100 * d2:.1f} |"
@@ -782,11 +786,10 @@ for key in robust:
 # and of six-step's stiffest one rejects the load (error at 0.6 s below 1 mrad, 0.1 s
 # after the step); the IAE of the min-f1 solution, which sits on the speed-limit floor,
 # moves by less than 1 % for +-20 % parameter errors, and f2 moves by more than f1.
-for key, (_G, nominal, loaded, moved) in robust.items():
+for key, (_G, _nominal, loaded, moved) in robust.items():
     assert not np.any(loaded.objectives["failed"])
     assert not any(np.any(m["failed"]) for m in moved.values())
-    d_f1 = np.max([np.abs(m["iae"] / nominal.objectives["iae"] - 1) for m in moved.values()], 0)
-    d_f2 = np.max([np.abs(m["thd"] / nominal.objectives["thd"] - 1) for m in moved.values()], 0)
+    d_f1, d_f2 = worst[key]
     assert d_f1[0] < 0.01 and d_f2.max() > d_f1.max(), key
 e_end = np.abs(load_f.theta_ref[:, -1] - load_f.theta_m[:, -1])
 assert np.all(e_end < 1e-3)
