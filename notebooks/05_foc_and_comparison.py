@@ -843,8 +843,9 @@ panel
 #   lower f2, changes from one NSGA-II run of the paper's size to the next; at comparable
 #   tracking FOC's f2 is the lower. FOC's chosen solutions do end with zero steady-state
 #   error.
-# * The chosen gains are robust in f1 to +-20 % parameter errors and reject a load step;
-#   f2 is the fragile objective.
+# * The gains near the f1 floor are robust in f1 to +-20 % parameter errors and reject
+#   a load step; a badly damped end of a front (six-step's min-f2 solution in some runs)
+#   is neither. f2 is the fragile objective.
 #
 # *Study questions.*
 # 1. Which single change of the problem would let the paper's "better position control"
