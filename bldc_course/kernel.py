@@ -689,8 +689,13 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                     out[CH_W, nout] = wsmp
                     out[CH_TH, nout] = (th + p * wis) * inv_p
                     out[CH_TE, nout] = ti + dT * Es
-                    out[CH_TEM, nout] = binacc[0] / dtout
-                    out[CH_TE2, nout] = binacc[1] / dtout
+                    tm = binacc[0] / dtout
+                    tm2 = binacc[1] / dtout
+                    out[CH_TEM, nout] = tm
+                    # the closed-form bin integral of Te^2 can round below (bin mean)^2
+                    # when the torque is ~0 (differences of ~1e-20): no bin has a negative
+                    # variance (NaN stays NaN, as np.maximum keeps it)
+                    out[CH_TE2, nout] = tm * tm if (tm2 < tm * tm or tm != tm) else tm2
                     out[CH_VA, nout] = v0 if n0 == 1 else e0 + vn
                     out[CH_VB, nout] = v1 if n1 == 1 else e1 + vn
                     out[CH_VC, nout] = v2 if n2 == 1 else e2 + vn
