@@ -443,7 +443,7 @@ def _binned_energies(x, sq, fs, k_cut):
     n = x.shape[-1]
     with np.errstate(invalid="ignore", over="ignore"):
         x2 = np.ascontiguousarray(x.reshape(-1, n))
-        mean, s_x2, s_xc2, s_var, bad = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
+        _mean, s_x2, s_xc2, s_var, bad, xc = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
         if np.any(bad >= 0):
             j = int(np.argmax(bad >= 0))
             idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
@@ -455,7 +455,6 @@ def _binned_energies(x, sq, fs, k_cut):
         shape = x.shape[:-1]
         intra = (s_var / fs).reshape(shape)
         total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
-        xc = x2 - mean[:, None]
         # only the low band is needed: the high band is the rest of the AC energy
         E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
         e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
@@ -490,9 +489,11 @@ def _box_response(n, k_cut):
 def _bin_sums(x, sq):
     """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n): the
     mean, ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
-    energy times fs) and the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
-    the larger (-1 if none). Compiled: two passes instead of a dozen array operations."""
+    energy times fs), the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
+    the larger (-1 if none), and ``x - mean`` (k, n) for the spectrum. Compiled: two
+    passes instead of a dozen array operations."""
     k, n = x.shape
+    xc = np.empty((k, n))
     mean = np.empty(k)
     s_x2 = np.empty(k)
     s_xc2 = np.empty(k)
@@ -516,12 +517,13 @@ def _bin_sums(x, sq):
         sc = 0.0
         for i in range(n):
             d = x[j, i] - m
+            xc[j, i] = d
             sc += d * d
         mean[j] = m
         s_x2[j] = sxx
         s_xc2[j] = sc
         s_var[j] = sv
-    return mean, s_x2, s_xc2, s_var, bad
+    return mean, s_x2, s_xc2, s_var, bad, xc
 
 
 # --- failed candidates ------------------------------------------------------------------
@@ -557,25 +559,19 @@ def safe_objectives(f1, f2, ok=None):
     failed : numpy.ndarray of bool
         True for a failed candidate. All three share the broadcast shape of the inputs.
     """
-    with np.errstate(invalid="ignore"):
-        a = np.asarray(f1, dtype=float)
-        b = np.asarray(f2, dtype=float)
-        good = np.ones((), dtype=bool) if ok is None else np.asarray(ok, dtype=bool)
-        a, b, good = np.broadcast_arrays(a, b, good)
-        failed = (
-            ~good
-            | ~np.isfinite(a)
-            | ~np.isfinite(b)
-            | (a < 0)
-            | (b < 0)
-            | (a >= PENALTY_IAE)
-            | (b >= PENALTY_THD)
-        )
-        return (
-            np.where(failed, PENALTY_IAE, a),
-            np.where(failed, PENALTY_THD, b),
-            np.array(failed),
-        )
+    a = np.asarray(f1, dtype=float)
+    b = np.asarray(f2, dtype=float)
+    # sane: in [0, penalty) -- a NaN fails every comparison and an inf one of them, so
+    # no separate finite test is needed; the operations broadcast a, b and ok
+    sane = (a >= 0.0) & (a < PENALTY_IAE) & (b >= 0.0) & (b < PENALTY_THD)
+    if ok is not None:
+        sane = sane & np.asarray(ok, dtype=bool)
+    failed = ~sane
+    return (
+        np.where(failed, PENALTY_IAE, a),
+        np.where(failed, PENALTY_THD, b),
+        np.asarray(failed),
+    )
 
 
 # --- open-loop ripple -------------------------------------------------------------------

@@ -268,11 +268,19 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     return out, en, st
 
 
-def make_result(P, out, en, st, n_out, single, settings) -> Result:
-    """Package kernel arrays as a :class:`Result`."""
-    dt_out = P[K.P_DTOUT]
+@functools.lru_cache(maxsize=8)
+def _time_axis(n_out, dt_out):
+    """The sample times ``n dt_out`` (s) of an n_out-sample record and their steps (s),
+    kept for the last few records (a tuning run asks for the same one thousands of
+    times). Internal: :func:`make_result` hands out a copy of the times."""
     t = np.arange(n_out, dtype=float)
     t *= dt_out  # in place: one array, not two
+    return t, np.diff(t)
+
+
+def make_result(P, out, en, st, n_out, single, settings) -> Result:
+    """Package kernel arrays as a :class:`Result`."""
+    t = _time_axis(n_out, float(P[K.P_DTOUT]))[0].copy()
     # the channel views by iterating over the channel axis (made in C, not one index each);
     # 1-D views of the one candidate when single
     chans = out[0] if single else out.transpose(1, 0, 2)
@@ -281,10 +289,6 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
          if name not in Series.DERIVED},
         pole_pairs=int(P[K.P_P]),
     )  # fmt: skip
-    # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque is
-    # ~0 (differences of ~1e-20): no bin has a negative variance
-    sq = series["torque_sq_mean"]
-    np.maximum(sq, series["torque_mean"] ** 2, out=sq)  # in place: a view of out
     # the figures per candidate from Python floats: the same IEEE arithmetic as numpy's,
     # without a dozen numpy calls on arrays of a few elements (they cost a tenth of an
     # averaged simulation's wall time)
@@ -865,16 +869,14 @@ def simulate(
         "gains_source": dflt["source"],
     }
     res = make_result(P, out, en, st, n_out, single=single, settings=settings)
-    # the objectives from the batch-shaped samples (views of out; make_result has clamped
-    # the torque^2 bins in place)
-    t = res.t
+    # the objectives from the batch-shaped samples (views of out)
     th_ref = out[:, K.CH_REF]
     th = out[:, K.CH_TH]
     ok = ~(st[:, K.S_FAIL] > 0)
     # obj.iae and obj.torque_distortion without their argument checks (the samples are
     # this function's own, the cutoff was checked above): the same arithmetic, to the bit
     with np.errstate(all="ignore"):
-        f1 = obj._iae_rows(np.diff(t), th_ref, th)
+        f1 = obj._iae_rows(_time_axis(n_out, float(P[K.P_DTOUT]))[1], th_ref, th)
         f2 = obj._distortion_binned(
             out[:, K.CH_TEM, 1:],
             out[:, K.CH_TE2, 1:],
