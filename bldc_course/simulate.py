@@ -94,7 +94,8 @@ class Result:
         Electromagnetic torque at the sample instant (N m).
     torque_mean, torque_sq_mean : numpy.ndarray
         Exact mean of the torque (N m) and of its square (N^2 m^2) over the bin that ends
-        at each sample (closed form, independent of the sampling rate).
+        at each sample (closed form, independent of the sampling rate); the kernel keeps
+        ``torque_sq_mean >= torque_mean**2``, which the closed form can miss by rounding.
     va, vb, vc : numpy.ndarray
         Terminal voltages from the DC-link minus rail (V); a floating terminal shows
         ``e_x + v_n``.
