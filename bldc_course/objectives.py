@@ -443,7 +443,7 @@ def _binned_energies(x, sq, fs, k_cut):
     n = x.shape[-1]
     with np.errstate(invalid="ignore", over="ignore"):
         x2 = np.ascontiguousarray(x.reshape(-1, n))
-        _mean, s_x2, s_xc2, s_var, bad, xc = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
+        s_x2, s_xc2, s_var, bad, xc = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
         if np.any(bad >= 0):
             j = int(np.argmax(bad >= 0))
             idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
@@ -487,14 +487,13 @@ def _box_response(n, k_cut):
 
 @jit
 def _bin_sums(x, sq):
-    """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n): the
-    mean, ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
+    """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n):
+    ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
     energy times fs), the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
     the larger (-1 if none), and ``x - mean`` (k, n) for the spectrum. Compiled: two
     passes instead of a dozen array operations."""
     k, n = x.shape
     xc = np.empty((k, n))
-    mean = np.empty(k)
     s_x2 = np.empty(k)
     s_xc2 = np.empty(k)
     s_var = np.empty(k)
@@ -519,11 +518,10 @@ def _bin_sums(x, sq):
             d = x[j, i] - m
             xc[j, i] = d
             sc += d * d
-        mean[j] = m
         s_x2[j] = sxx
         s_xc2[j] = sc
         s_var[j] = sv
-    return mean, s_x2, s_xc2, s_var, bad, xc
+    return s_x2, s_xc2, s_var, bad, xc
 
 
 # --- failed candidates ------------------------------------------------------------------
