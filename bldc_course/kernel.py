@@ -87,6 +87,39 @@ def _one_minus_exp(y):
     return -math.expm1(-y)
 
 
+# 1 / (2k + 3) for k = 0 .. 8: log(1 + y) = 2 s + 2 s z (L0 + L1 z + ... + L8 z^8), with
+# s = y / (2 + y) and z = s^2 (the series of 2 atanh(s))
+_L = tuple(1.0 / (2 * k + 3) for k in range(9))
+
+
+@jit_inline
+def _diode_zero_time(i, a, tau):
+    """Time (s) at which ``a + (i - a) exp(-t/tau)`` reaches zero, for ``i / a < 0`` (a
+    diode's current ``i`` (A) heading for the opposite sign ``a`` (A) of its asymptote):
+    ``tau log(1 + y)`` with ``y = -i / a > 0``.
+
+    Through ``s = y / (2 + y) = i / (i - 2 a)`` (one division) and the series of
+    ``log(1 + y) = 2 atanh(s)`` for ``s <= 1/6`` (y <= 0.4, t <= 0.34 tau: every zero
+    inside an interval of the default 50 us cap at the paper's tau = 164 us): ten terms,
+    the first left out below 1.3e-17 of the result, summed by Estrin's scheme with the
+    leading ``2 s`` kept apart: within 3.4e-16 of the exact time (tested against 120-bit
+    arithmetic), where the former ``tau log(1 - i / a)`` lost up to 1e-4 of a tiny time
+    to the rounding of ``1 - i / a``. Inlined, it replaced that libm ``log``, whose call
+    spilled the interval loop's registers (perf: 9 % of the closed-loop six-step
+    kernel's samples were in it; the kernel took 4-5 % less time). Larger s: ``log1p``.
+    """
+    s = i / (i - 2.0 * a)
+    if s <= 1.0 / 6.0:
+        z = s * s
+        z2 = z * z
+        z4 = z2 * z2
+        q0 = (_L[0] + _L[1] * z) + (_L[2] + _L[3] * z) * z2
+        q1 = (_L[4] + _L[5] * z) + (_L[6] + _L[7] * z) * z2
+        s2 = s + s
+        return tau * (s2 + (s2 * z) * ((q0 + q1 * z4) + _L[8] * (z4 * z4)))
+    return tau * math.log1p(-i / a)
+
+
 @jit_inline
 def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
     """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
@@ -200,7 +233,7 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     hnew = h
     Eh = -1.0
     if d0 != 0 or d1 != 0 or d2 != 0:
-        Eh = 1.0 - oneE0 if h == h0 else math.exp(-h * lam)
+        Eh = 1.0 - (oneE0 if h == h0 else _one_minus_exp(h * lam))
     for xx in range(3):
         dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
         ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
@@ -210,7 +243,7 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
             # a diode current heading through zero within h (its value at h has the
             # other sign): locate the zero exactly
             if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
-                ts = tau * math.log(1.0 - ix / ax)
+                ts = _diode_zero_time(ix, ax, tau)
                 if ts < hnew:
                     hnew = ts
                     ev = 1

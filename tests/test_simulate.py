@@ -340,6 +340,27 @@ def test_inlined_one_minus_exp_is_expm1_to_rounding():
         assert abs(_one_minus_exp(y) - ref) <= 4.5e-16 * ref, y
 
 
+def test_inlined_diode_zero_time_is_exact_to_rounding():
+    """The kernel's series for a diode current's zero time tau log(1 - i/a) against
+    120-bit arithmetic, over the series' range (zeros up to 0.34 tau), both signs of the
+    current, and the log1p fallback beyond it; a wrong coefficient or term count fails."""
+    import mpmath
+
+    from bldc_course.kernel import _diode_zero_time
+
+    mpmath.mp.prec = 120
+    tau = 1.64e-4
+    rng = np.random.default_rng(0)
+    ys = np.concatenate([np.geomspace(1e-12, 0.4, 400), rng.uniform(0.0, 0.4, 400),
+                         [0.4000001, 0.8, 1.7]])  # fmt: skip
+    for y in ys:
+        for a in (1.3, -0.02):
+            i = -y * a
+            exact = mpmath.mpf(tau) * mpmath.log1p(-mpmath.mpf(i) / mpmath.mpf(a))
+            got = _diode_zero_time(i, a, tau)
+            assert abs(got - float(exact)) <= 4e-16 * float(exact), (y, a)
+
+
 def test_every_job_runs_the_one_compiled_kernel():
     """Open loop (both fidelities, cached constant inputs) and closed loop call the kernel
     with the same array types, so it is compiled once: a second signature (e.g. a
