@@ -17,7 +17,7 @@ from pathlib import Path
 import numba
 from numba.core import config
 
-__all__ = ["jit", "jit_inline", "jit_parallel", "KERNEL_SOURCES", "cache_dir"]
+__all__ = ["jit", "jit_plain", "jit_inline", "jit_parallel", "KERNEL_SOURCES", "cache_dir"]
 
 _HERE = Path(__file__).resolve().parent
 #: The files whose numba functions call each other; any change to one recompiles all.
@@ -69,6 +69,13 @@ def jit(fn):
     """Compile ``fn`` in nopython mode, cached per kernel source version, with
     :data:`FASTMATH` (FMA contraction only)."""
     return _decorate(fn, fastmath=FASTMATH, error_model="numpy")
+
+
+def jit_plain(fn):
+    """Compile ``fn`` in nopython mode, cached, WITHOUT fast-math: not even FMA contraction,
+    so that it repeats numpy's arithmetic to the bit (for the objectives' glue that
+    replaced numpy expressions, not for the kernel)."""
+    return _decorate(fn, error_model="numpy")
 
 
 def jit_inline(fn):

@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_plain
 
 __all__ = [
     "torque_band_energies",
@@ -452,14 +452,107 @@ def _binned_energies(x, sq, fs, k_cut):
                 f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
                 "square of the bin mean"
             )
+        bands = _band_split(np.fft.rfft(xc, axis=-1), n, fs, k_cut, _box_response(n, k_cut),
+                            s_x2, s_xc2, s_var)  # fmt: skip
         shape = x.shape[:-1]
-        intra = (s_var / fs).reshape(shape)
-        total = (s_x2 / fs).reshape(shape) + intra  # with DC: the scale of rounding
-        # only the low band is needed: the high band is the rest of the AC energy
-        E = _bin_energies(xc, n, fs, k_cut + 1).reshape(shape + (k_cut + 1,))
-        e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
-        e_ac = (s_xc2 / fs).reshape(shape) + intra
-        return e_low, np.maximum(e_ac - e_low, 0.0), total
+        return tuple(b.reshape(shape) for b in bands)
+
+
+@jit_plain
+def _band_split(X, n, fs, k_cut, box, s_x2, s_xc2, s_var):
+    """``(e_low, e_high, total)`` (N^2 m^2 s) per row from the spectrum ``X`` (k, n//2 + 1)
+    of the centred bin means and the sums of :func:`_bin_sums`, at rate ``fs`` (Hz), low
+    band 1..``k_cut`` divided by the box response ``box``. Only the low band is needed:
+    the high band is the rest of the AC energy, the intra-bin energy included.
+
+    Compiled without FMA contraction and with numpy's pairwise sum, it repeats the numpy
+    expressions it replaced to the bit (``2 |X_k|^2 / (n fs) / box_k`` summed, then the
+    sums over fs) in one call instead of a dozen array operations (tested)."""
+    k = X.shape[0]
+    e_low = np.empty(k)
+    e_high = np.empty(k)
+    total = np.empty(k)
+    terms = np.empty(k_cut)
+    nfs = n * fs
+    for j in range(k):
+        for b in range(k_cut):
+            z = X[j, b + 1]
+            terms[b] = 2.0 * (z.real * z.real + z.imag * z.imag) / nfs / box[b]
+        lo = _pairwise_sum(terms, 0, k_cut)
+        intra = s_var[j] / fs
+        total[j] = s_x2[j] / fs + intra  # with DC: the scale of rounding
+        d = (s_xc2[j] / fs + intra) - lo
+        e_low[j] = lo
+        e_high[j] = d if (d >= 0.0 or d != d) else 0.0  # as np.maximum(d, 0.0): NaN stays
+    return e_low, e_high, total
+
+
+@jit_plain
+def _pairwise_block(a, lo, n):
+    """``a[lo:lo + n].sum()`` for n <= 128 in numpy's order: eight running sums, then the
+    rest one by one (fewer than eight: one by one from -0.0)."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - n % 8:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@jit_plain
+def _pairwise_sum(a, lo, n):
+    """``a[lo:lo + n].sum()`` added in numpy's order, so the result is numpy's to the bit:
+    its pairwise summation halves the range (to a multiple of 8) down to blocks of at most
+    128. The recursion runs on an explicit stack: numba cannot cache a recursive function."""
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    los = np.empty(64, dtype=np.int64)
+    ns = np.empty(64, dtype=np.int64)
+    stage = np.empty(64, dtype=np.int64)  # 0: left half next, 1: right half, 2: add
+    left = np.empty(64)
+    top = 0
+    los[0], ns[0], stage[0] = lo, n, 0
+    ret = 0.0
+    while True:
+        m = ns[top]
+        half = m // 2
+        half -= half % 8
+        if m <= 128:
+            ret = _pairwise_block(a, los[top], m)
+            top -= 1
+        elif stage[top] == 0:
+            stage[top] = 1
+            los[top + 1], ns[top + 1], stage[top + 1] = los[top], half, 0
+            top += 1
+            continue
+        elif stage[top] == 1:
+            left[top] = ret
+            stage[top] = 2
+            los[top + 1], ns[top + 1], stage[top + 1] = los[top] + half, m - half, 0
+            top += 1
+            continue
+        else:
+            ret = left[top] + ret
+            top -= 1
+        if top < 0:
+            return ret
 
 
 def _bin_energies(xc, n, fs, n_bins=None):
