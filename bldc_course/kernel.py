@@ -39,6 +39,16 @@ N_P = 32
 
 SCHEME_SIX_STEP, SCHEME_FOC = 0, 1
 
+#: A first pass whose uncorrected solve puts a diode's zero below this fraction of the
+#: interval skips the freeze-speed correction (see ``_pass_py``). Between it and 1/2 the
+#: correction can carry the zero past h/2, where no second pass follows: at 1/2, duty
+#: 0.15 and no load, the peak current came out 2.9 % low against a 3.125 us reference
+#: (0.27 % with the correction always made). 0.35 is the largest of 0.25, 0.35, 0.45 and
+#: 0.5 at which a 32-run study (duties 0.15-1, loads 0-0.05 N m, against 3.125 us)
+#: matched the always-corrected kernel: speed, peak current and ripple within 0.138,
+#: 0.90 and 0.47 % RMS, as before.
+_EARLY_CUT = 0.35
+
 # ---- output channels, sampled every dt_out ------------------------------------------
 CH_IA, CH_IB, CH_IC, CH_W, CH_TH, CH_TE, CH_TEM, CH_TE2 = 0, 1, 2, 3, 4, 5, 6, 7
 CH_VA, CH_VB, CH_VC = 8, 9, 10
@@ -165,6 +175,31 @@ def _hall_time(dist, pw, pa):
     return 2.0 * dist / den
 
 
+@jit_inline
+def _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau, hnew, ev, evx):
+    """The first diode current to reach zero before ``hnew`` (s): ``(hnew, ev, evx)``
+    cut to its zero time (event 1 on leg ``evx``), or as given when none does.
+
+    ``d`` are the diode states of ``solve_legs``, ``i`` the start currents (A), ``u`` the
+    driving voltages (V), ``Eh = exp(-h/tau)`` of the interval ``h`` the legs were solved
+    for."""
+    for xx in range(3):
+        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
+        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
+        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
+        if dx != 0 and ix != 0.0:
+            ax = ux * inv_R
+            # a diode current heading through zero within h (its value at h has the
+            # other sign): locate the zero exactly
+            if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
+                ts = _diode_zero_time(ix, ax, tau)
+                if ts < hnew:
+                    hnew = ts
+                    ev = 1
+                    evx = xx
+    return hnew, ev, evx
+
+
 def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
              c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc):  # fmt: skip
     """One pass over a proposed interval of length ``h`` (s) that is not FOC's window:
@@ -186,6 +221,14 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     interval up to the first event (s), the event (1 diode on leg ``evx``, 2 Hall) and
     ``exp(-h/tau)`` when a diode conducts (-1 otherwise).
 
+    A first pass that an event cuts to below half of ``h`` returns before the correction:
+    the kernel passes again over the shorter interval, so the correction would be
+    wasted. About half of them were, on the long off-times of a hold where a diode
+    current dies early; skipping them took 8 % off the closed-loop six-step kernel and
+    5 % off the open loop's. The Hall time is known before the pass; a diode's zero is
+    located on the uncorrected solve, and trusted when it falls below
+    :data:`_EARLY_CUT` of ``h``.
+
     One source, compiled twice: inlined into the kernel for the first pass, and called
     for the second (after a cut to below half of ``h``: about one six-step interval in
     five, mostly a floating phase's diode current dying early in the on-time). Written
@@ -206,7 +249,25 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
         c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
     )
-    if h > dtcorr and not locked:
+    hnew = h
+    Eh = -1.0
+    diodes = d0 != 0 or d1 != 0 or d2 != 0
+    if diodes:
+        Eh = 1.0 - (oneE0 if h == h0 else _one_minus_exp(h * lam))
+    corrected = h > dtcorr and not locked
+    if corrected and h == h0:
+        # first pass: an event in the first half of h makes the kernel pass again over
+        # the shorter interval, and the correction below would be wasted (a diode's zero
+        # from this uncorrected solve is trusted below _EARLY_CUT h)
+        if ts_hall < 0.5 * h:
+            corrected = False
+        elif diodes:
+            hd, evd, evxd = _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau,
+                                       h, ev, evx)  # fmt: skip
+            if hd < _EARLY_CUT * h:
+                return (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1,
+                        u2, vn, hd, evd, evxd, Eh)  # fmt: skip
+    if corrected:
         # corrected freeze speed: wm assumed the start acceleration all through h.  With
         # the torque at the end of h from this solve and the acceleration taken linear in
         # between, the mean speed is w + h (acc / 3 + acc_end / 6): wm moves by
@@ -230,24 +291,9 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
             u0 -= n0 * dke * (fa - fm)
             u1 -= n1 * dke * (fb - fm)
             u2 -= n2 * dke * (fc - fm)
-    hnew = h
-    Eh = -1.0
-    if d0 != 0 or d1 != 0 or d2 != 0:
-        Eh = 1.0 - (oneE0 if h == h0 else _one_minus_exp(h * lam))
-    for xx in range(3):
-        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
-        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
-        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
-        if dx != 0 and ix != 0.0:
-            ax = ux * inv_R
-            # a diode current heading through zero within h (its value at h has the
-            # other sign): locate the zero exactly
-            if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
-                ts = _diode_zero_time(ix, ax, tau)
-                if ts < hnew:
-                    hnew = ts
-                    ev = 1
-                    evx = xx
+    if diodes:
+        hnew, ev, evx = _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau,
+                                   hnew, ev, evx)  # fmt: skip
     if ts_hall < hnew:
         hnew = ts_hall
         ev = 2
