@@ -419,12 +419,27 @@ def _low_band_top(f_cut, fs, n):
 
 def _f2_of(e_low, e_high, total):
     """f2 from the low- and high-band energies and the record's total energy (with DC,
-    the scale of rounding; N^2 m^2 s): the penalty for a silent record, NaN for a
-    non-finite one (see :func:`torque_distortion`)."""
-    silent = e_low <= _REL_ENERGY_FLOOR * total
-    ratio = np.sqrt(e_high / np.where(silent, 1.0, e_low))
-    out = np.where(silent, PENALTY_THD, np.minimum(ratio, PENALTY_THD))
-    return np.where(np.isfinite(total), out, np.nan)
+    the scale of rounding; N^2 m^2 s), arrays of one shape: the penalty for a silent
+    record, NaN for a non-finite one (see :func:`torque_distortion`)."""
+    shape = np.shape(total)
+    return _f2_rows(np.ravel(e_low), np.ravel(e_high), np.ravel(total)).reshape(shape)
+
+
+@jit_plain
+def _f2_rows(e_low, e_high, total):
+    """:func:`_f2_of` of 1-D arrays, compiled (one call instead of seven numpy operations;
+    the same IEEE arithmetic: a square root and a division)."""
+    out = np.empty(total.shape[0])
+    for j in range(total.shape[0]):
+        t = total[j]
+        if not math.isfinite(t):
+            out[j] = np.nan
+        elif e_low[j] <= _REL_ENERGY_FLOOR * t:  # silent: no motion to measure against
+            out[j] = PENALTY_THD
+        else:
+            r = math.sqrt(e_high[j] / e_low[j])
+            out[j] = r if (r < PENALTY_THD or r != r) else PENALTY_THD  # np.minimum's NaN
+    return out
 
 
 def _distortion_binned(x, sq, fs, k_cut):
