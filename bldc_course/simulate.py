@@ -866,7 +866,7 @@ def simulate(
         "duration": dur,
         "speed_gains": spd.tolist(),
         "current_gains": cur.tolist(),
-        "loop": loop.__dict__,
+        "loop": dict(vars(loop)),  # a copy: the default LoopCfg is shared by every call
         "gains_source": dflt["source"],
     }
     res = make_result(P, out, en, st, n_out, single=single, settings=settings)

@@ -214,6 +214,18 @@ def test_slower_outer_loops_still_track():
     assert not r.objectives["failed"] and r.objectives["final_error"] < 5e-3
 
 
+def test_editing_a_results_settings_leaves_the_next_run_alone():
+    """A result's settings are its own copies: writing into them (as a student exploring
+    a result might) must not change the defaults every later simulation uses."""
+    r = simulate("six-step", duration=0.05)
+    r.settings["loop"]["w_max"] = -1.0
+    r.settings["motor"]["R"] = 0.0
+    again = simulate("six-step", duration=0.05)
+    assert again.settings["loop"]["w_max"] == LoopCfg().w_max
+    assert again.settings["motor"]["R"] > 0.0
+    assert again.objectives["iae"] == r.objectives["iae"]
+
+
 def test_bad_loop_settings_are_refused():
     for kw, word in (
         (dict(w_max=-1), "w_max"),
