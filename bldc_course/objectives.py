@@ -442,12 +442,48 @@ def _f2_rows(e_low, e_high, total):
     return out
 
 
-def _distortion_binned(x, sq, fs, k_cut):
-    """f2 (-) per row of the bin means ``x`` and ``sq`` at rate ``fs`` (Hz), low band up
-    to bin ``k_cut``, without the argument checks of :func:`torque_distortion`: the
-    simulation calls this on its own bins."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        return _f2_of(*_binned_energies(x, sq, fs, k_cut))
+def _closed_loop_f1_f2(dt, r, m, x, sq, fs, k_cut):
+    """f1 (rad s) and f2 (-) per row of a simulation's own samples: :func:`iae` of ``r``
+    and ``m`` over the steps ``dt`` (s) and :func:`torque_distortion` of the bin means
+    ``x`` with ``torque_sq=sq`` at rate ``fs`` (Hz), low band up to bin ``k_cut``, without
+    the argument checks (the simulation calls this on its own samples, the cutoff checked
+    before the run). The same arithmetic, to the bit, in two compiled calls and one FFT
+    (row views of the kernel's output taken as they are: no copies)."""
+    n = x.shape[-1]
+    f1, s_x2, s_xc2, s_var, bad, xc = _closed_loop_sums(dt, r, m, x, sq)
+    _refuse_bad_bins(bad, x, sq)
+    X = np.fft.rfft(xc, axis=-1)
+    return f1, _f2_binned_rows(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var)
+
+
+@jit
+def _closed_loop_sums(dt, r, m, x, sq):
+    """:func:`_iae_rows` ``(dt, r, m)`` and :func:`_bin_sums` ``(x, sq)`` in one call."""
+    f1 = _iae_rows(dt, r, m)
+    s_x2, s_xc2, s_var, bad, xc = _bin_sums(x, sq)
+    return f1, s_x2, s_xc2, s_var, bad, xc
+
+
+@jit_plain
+def _f2_binned_rows(X, n, fs, k_cut, box, s_x2, s_xc2, s_var):
+    """f2 per row from the spectrum of the centred bin means and the sums of
+    :func:`_bin_sums`: :func:`_band_split`, then :func:`_f2_rows`, in one call."""
+    e_low, e_high, total = _band_split(X, n, fs, k_cut, box, s_x2, s_xc2, s_var)
+    return _f2_rows(e_low, e_high, total)
+
+
+def _refuse_bad_bins(bad, x, sq):
+    """Raise, naming the first bin of :func:`_bin_sums`' ``bad`` (one index per row, -1
+    for none) where the bin mean of torque^2 ``sq`` is below the square of ``x``."""
+    if np.any(bad >= 0):
+        n = x.shape[-1]
+        j = int(np.argmax(bad >= 0))
+        idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
+        raise ValueError(
+            f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
+            f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
+            "square of the bin mean"
+        )
 
 
 def _binned_energies(x, sq, fs, k_cut):
@@ -457,16 +493,8 @@ def _binned_energies(x, sq, fs, k_cut):
     Raises on a bin with ``sq < x**2``."""
     n = x.shape[-1]
     with np.errstate(invalid="ignore", over="ignore"):
-        x2 = np.ascontiguousarray(x.reshape(-1, n))
-        s_x2, s_xc2, s_var, bad, xc = _bin_sums(x2, np.ascontiguousarray(sq.reshape(-1, n)))
-        if np.any(bad >= 0):
-            j = int(np.argmax(bad >= 0))
-            idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
-            raise ValueError(
-                f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
-                f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
-                "square of the bin mean"
-            )
+        s_x2, s_xc2, s_var, bad, xc = _bin_sums(x.reshape(-1, n), sq.reshape(-1, n))
+        _refuse_bad_bins(bad, x, sq)
         bands = _band_split(np.fft.rfft(xc, axis=-1), n, fs, k_cut, _box_response(n, k_cut),
                             s_x2, s_xc2, s_var)  # fmt: skip
         shape = x.shape[:-1]

@@ -877,13 +877,10 @@ def simulate(
     # obj.iae and obj.torque_distortion without their argument checks (the samples are
     # this function's own, the cutoff was checked above): the same arithmetic, to the bit
     with np.errstate(all="ignore"):
-        f1 = obj._iae_rows(_time_axis(n_out, float(P[K.P_DTOUT]))[1], th_ref, th)
-        f2 = obj._distortion_binned(
-            out[:, K.CH_TEM, 1:],
-            out[:, K.CH_TE2, 1:],
-            fs,
-            obj._low_band_top(fc, fs, n_out - 1),
-        )
+        f1, f2 = obj._closed_loop_f1_f2(
+            _time_axis(n_out, float(P[K.P_DTOUT]))[1], th_ref, th, out[:, K.CH_TEM, 1:],
+            out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
+        )  # fmt: skip
     f1, f2, failed = obj.safe_objectives(f1, f2, ok)
     final = np.abs(th_ref[:, -1] - th[:, -1])
     final = np.where(failed | ~np.isfinite(final), obj.PENALTY_IAE, final)

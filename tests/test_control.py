@@ -171,6 +171,20 @@ def test_sampled_trajectory_cache_keeps_the_samples():
         assert r.objectives["thd"] == plain.objectives["thd"]
 
 
+def test_closed_loop_objectives_are_the_public_functions_of_its_series():
+    """simulate's f1 and f2 take a compiled shortcut on the kernel's own samples; they
+    must equal iae() and torque_distortion() of the result's series, to the bit."""
+    from bldc_course import objectives as obj
+
+    g = np.array([default_gains("six-step")["position"]]) * np.array([[1.0], [1.3]])
+    r = simulate("six-step", position_gains=g, duration=0.3)
+    fs = 1.0 / (r.t[1] - r.t[0])
+    f1 = obj.iae(r.t, r.theta_ref, r.theta_m)
+    f2 = obj.torque_distortion(r.torque_mean[:, 1:], fs, torque_sq=r.torque_sq_mean[:, 1:])
+    np.testing.assert_array_equal(r.objectives["iae"], f1)
+    np.testing.assert_array_equal(r.objectives["thd"], f2)
+
+
 def test_batch_equals_single_closed_loop():
     g = np.array([[300.0, 1000.0, 0.0], [100.0, 0.0, 0.02], [50.0, 100.0, 0.0]])
     batch = simulate("foc", position_gains=g)
