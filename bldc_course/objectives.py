@@ -695,17 +695,29 @@ def safe_objectives(f1, f2, ok=None):
     """
     a = np.asarray(f1, dtype=float)
     b = np.asarray(f2, dtype=float)
-    # sane: in [0, penalty) -- a NaN fails every comparison and an inf one of them, so
-    # no separate finite test is needed; the operations broadcast a, b and ok
-    sane = (a >= 0.0) & (a < PENALTY_IAE) & (b >= 0.0) & (b < PENALTY_THD)
-    if ok is not None:
-        sane = sane & np.asarray(ok, dtype=bool)
-    failed = ~sane
-    return (
-        np.where(failed, PENALTY_IAE, a),
-        np.where(failed, PENALTY_THD, b),
-        np.asarray(failed),
-    )
+    o = np.asarray(True if ok is None else ok, dtype=bool)
+    if a.ndim == 1 and a.shape == b.shape == o.shape:  # one value per candidate
+        return _safe_rows(a, b, o)
+    a, b, o = np.broadcast_arrays(a, b, o)
+    F1, F2, failed = _safe_rows(a.ravel(), b.ravel(), o.ravel())
+    return F1.reshape(a.shape), F2.reshape(a.shape), failed.reshape(a.shape)
+
+
+@jit_plain
+def _safe_rows(a, b, ok):
+    """:func:`safe_objectives` of 1-D arrays of one length, compiled (one call instead of
+    a dozen operations on arrays of a few elements)."""
+    n = a.shape[0]
+    F1 = np.empty(n)
+    F2 = np.empty(n)
+    failed = np.empty(n, dtype=np.bool_)
+    for j in range(n):
+        # sane: in [0, penalty); a NaN fails every comparison and an inf one of them
+        sane = ok[j] and 0.0 <= a[j] < PENALTY_IAE and 0.0 <= b[j] < PENALTY_THD
+        failed[j] = not sane
+        F1[j] = a[j] if sane else PENALTY_IAE
+        F2[j] = b[j] if sane else PENALTY_THD
+    return F1, F2, failed
 
 
 # --- open-loop ripple -------------------------------------------------------------------

@@ -873,7 +873,7 @@ def simulate(
     # the objectives from the batch-shaped samples (views of out)
     th_ref = out[:, K.CH_REF]
     th = out[:, K.CH_TH]
-    ok = ~(st[:, K.S_FAIL] > 0)
+    ok = st[:, K.S_FAIL] <= 0.0
     # obj.iae and obj.torque_distortion without their argument checks (the samples are
     # this function's own, the cutoff was checked above): the same arithmetic, to the bit
     with np.errstate(all="ignore"):
@@ -882,8 +882,8 @@ def simulate(
             out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
         )  # fmt: skip
     f1, f2, failed = obj.safe_objectives(f1, f2, ok)
-    final = np.abs(th_ref[:, -1] - th[:, -1])
-    final = np.where(failed | ~np.isfinite(final), obj.PENALTY_IAE, final)
+    # a non-finite end makes the IAE's last trapezoid, and so f1, non-finite: failed
+    final = np.where(failed, obj.PENALTY_IAE, np.abs(th_ref[:, -1] - th[:, -1]))
     res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
     if single:
         res.objectives = {k: v[0] for k, v in res.objectives.items()}
