@@ -450,18 +450,23 @@ def _closed_loop_f1_f2(dt, r, m, x, sq, fs, k_cut):
     before the run). The same arithmetic, to the bit, in two compiled calls and one FFT
     (row views of the kernel's output taken as they are: no copies)."""
     n = x.shape[-1]
-    f1, s_x2, s_xc2, s_var, bad, xc = _closed_loop_sums(dt, r, m, x, sq)
-    _refuse_bad_bins(bad, x, sq)
+    f1, s_x2, s_xc2, s_var, bad, xc, any_bad = _closed_loop_sums(dt, r, m, x, sq)
+    if any_bad:  # a Python bool: no array operation on the path that never raises
+        _refuse_bad_bins(bad, x, sq)
     X = np.fft.rfft(xc, axis=-1)
     return f1, _f2_binned_rows(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var)
 
 
 @jit
 def _closed_loop_sums(dt, r, m, x, sq):
-    """:func:`_iae_rows` ``(dt, r, m)`` and :func:`_bin_sums` ``(x, sq)`` in one call."""
+    """:func:`_iae_rows` ``(dt, r, m)`` and :func:`_bin_sums` ``(x, sq)`` in one call, and
+    whether any row has a bad bin."""
     f1 = _iae_rows(dt, r, m)
     s_x2, s_xc2, s_var, bad, xc = _bin_sums(x, sq)
-    return f1, s_x2, s_xc2, s_var, bad, xc
+    any_bad = False
+    for j in range(bad.shape[0]):
+        any_bad = any_bad or bad[j] >= 0
+    return f1, s_x2, s_xc2, s_var, bad, xc, any_bad
 
 
 @jit_plain
