@@ -225,7 +225,7 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     the kernel passes again over the shorter interval, so the correction would be
     wasted. About half of them were, on the long off-times of a hold where a diode
     current dies early; skipping them took 8 % off the closed-loop six-step kernel and
-    5 % off the open loop's. The Hall time is known before the pass; a diode's zero is
+    4-5 % off the open loop's. The Hall time is known before the pass; a diode's zero is
     located on the uncorrected solve, and trusted when it falls below
     :data:`_EARLY_CUT` of ``h``.
 
