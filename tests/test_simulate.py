@@ -343,7 +343,8 @@ def test_inlined_one_minus_exp_is_expm1_to_rounding():
 def test_inlined_diode_zero_time_is_exact_to_rounding():
     """The kernel's series for a diode current's zero time tau log(1 - i/a) against
     120-bit arithmetic, over the series' range (zeros up to 0.34 tau), both signs of the
-    current, and the log1p fallback beyond it; a wrong coefficient or term count fails."""
+    current, and the log1p fallback beyond it; a term left out fails (the last one is
+    5e-16 of the result at the range's end), as does a wrong coefficient below z^8."""
     import mpmath
 
     from bldc_course.kernel import _diode_zero_time
