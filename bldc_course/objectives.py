@@ -398,14 +398,16 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
             E = _bin_energies(xc, n, fs)
             e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
             e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
+            out = _f2_of(e_low, e_high, total)
         else:
             sq = np.asarray(torque_sq, dtype=float)
             if sq.shape != x.shape:
                 raise ValueError(
                     f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
                 )
-            e_low, e_high, total = _binned_energies(x, sq, fs, k_cut)
-        out = _f2_of(e_low, e_high, total)
+            s_x2, s_xc2, s_var, bad, xc = _bin_sums(x.reshape(-1, n), sq.reshape(-1, n))
+            _refuse_bad_bins(bad, x, sq)
+            out = _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var).reshape(x.shape[:-1])
     if out.ndim == 0:
         return float(out)
     return out
@@ -453,8 +455,16 @@ def _closed_loop_f1_f2(dt, r, m, x, sq, fs, k_cut):
     f1, s_x2, s_xc2, s_var, bad, xc, any_bad = _closed_loop_sums(dt, r, m, x, sq)
     if any_bad:  # a Python bool: no array operation on the path that never raises
         _refuse_bad_bins(bad, x, sq)
+    return f1, _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var)
+
+
+def _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var):
+    """f2 (-) per row of the centred bin means ``xc`` (k, n) and the sums of
+    :func:`_bin_sums`, at rate ``fs`` (Hz), low band up to bin ``k_cut``: the
+    ``torque_sq`` branch of :func:`torque_distortion`, for it and for the simulation. Only
+    the low band is taken from the spectrum; the high band is the rest of the AC energy."""
     X = np.fft.rfft(xc, axis=-1)
-    return f1, _f2_binned_rows(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var)
+    return _f2_binned_rows(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var)
 
 
 @jit
@@ -489,21 +499,6 @@ def _refuse_bad_bins(bad, x, sq):
             f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
             "square of the bin mean"
         )
-
-
-def _binned_energies(x, sq, fs, k_cut):
-    """``(e_low, e_high, total)`` (N^2 m^2 s) per row of the bin means ``x`` and ``sq``
-    (torque and torque^2, same shape, ``(n,)`` or ``(k, n)``) at rate ``fs`` (Hz), low
-    band up to bin ``k_cut``: the ``torque_sq`` branch of :func:`torque_distortion`.
-    Raises on a bin with ``sq < x**2``."""
-    n = x.shape[-1]
-    with np.errstate(invalid="ignore", over="ignore"):
-        s_x2, s_xc2, s_var, bad, xc = _bin_sums(x.reshape(-1, n), sq.reshape(-1, n))
-        _refuse_bad_bins(bad, x, sq)
-        bands = _band_split(np.fft.rfft(xc, axis=-1), n, fs, k_cut, _box_response(n, k_cut),
-                            s_x2, s_xc2, s_var)  # fmt: skip
-        shape = x.shape[:-1]
-        return tuple(b.reshape(shape) for b in bands)
 
 
 @jit_plain
