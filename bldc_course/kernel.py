@@ -252,9 +252,12 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
     hnew = h
     Eh = -1.0
     diodes = d0 != 0 or d1 != 0 or d2 != 0
-    if diodes:
-        Eh = 1.0 - (oneE0 if h == h0 else _one_minus_exp(h * lam))
     corrected = h > dtcorr and not locked
+    oE = oneE0  # 1 - exp(-h/tau), for the diodes' check and the correction
+    if h != h0 and (diodes or corrected):
+        oE = _one_minus_exp(h * lam)
+    if diodes:
+        Eh = 1.0 - oE
     if corrected and h == h0:
         # first pass: an event in the first half of h makes the kernel pass again over
         # the shorter interval, and the correction below would be wasted (a diode's zero
@@ -275,7 +278,6 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
         # affine in e, so the solve is updated instead of repeated (e_x += ke dw f_x,
         # v_n -= ke dw mean f over the legs that conduct): u_x = v_x - v_n - e_x still
         # holds, and with it the energy balance
-        oE = oneE0 if h == h0 else _one_minus_exp(h * lam)
         fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
         dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
         dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
