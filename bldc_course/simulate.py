@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -168,6 +169,41 @@ def _check_duration(duration, drive):
     if n > 200_000_000:
         raise ParameterError(f"duration = {duration!r} s: more than 2e8 PWM periods")
     return n
+
+
+#: Share of the machine's physical memory one simulation may take for its arrays (-).
+MEMORY_SHARE = 0.5
+
+
+@functools.lru_cache(maxsize=1)
+def _physical_memory():
+    """This machine's physical memory (bytes), or None where the OS does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _check_memory(n_cand, n_out, n_per):
+    """Refuse a run whose arrays would not fit in memory, before any is made.
+
+    The output record (``n_cand`` candidates x ``kernel.N_CH`` channels x ``n_out``
+    samples) and the per-period arrays (times, load, reference: ``n_per`` each), 8 B a
+    number, against :data:`MEMORY_SHARE` of the physical memory (4 GiB where the OS does
+    not report it). A long run at a fine output rate would otherwise fill a laptop's
+    memory and swap for minutes before numpy gives up.
+    """
+    need = 8.0 * (n_cand * K.N_CH * n_out + 4 * n_per)
+    phys = _physical_memory()
+    limit = MEMORY_SHARE * phys if phys else 4.0 * 2**30
+    if need > limit:
+        gib = 2.0**30
+        raise ParameterError(
+            f"the run would need {need / gib:.1f} GiB for its arrays ({n_cand} candidate(s) x "
+            f"{K.N_CH} channels x {n_out} output samples, and {n_per} PWM periods); allowed "
+            f"is {limit / gib:.1f} GiB ({MEMORY_SHARE:g} of this machine's memory): shorten "
+            "the duration, sample less often (a larger dt_out) or simulate fewer candidates"
+        )
 
 
 def _finite(name, value, lo=None, hi=None):
@@ -430,6 +466,7 @@ def run_open_loop(
         omega0, theta0=theta0, t_stat=t_stat, dt_out=dt_out,
     )  # fmt: skip
     n_out = int(math.floor(dur / P[K.P_DTOUT] + 1e-9)) + 1
+    _check_memory(gains.shape[0], n_out, n_per)
     TL = _load_profile(load_torque, n_per, drive.T_pwm)
     cpar = np.zeros(ctl.N_CPAR)
     cpar[ctl.C_MODE] = ctl.MODE_OPEN
@@ -748,6 +785,8 @@ def simulate_speed(
     if dt_out <= 0:
         raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
     T = drive.T_pwm
+    n_out = int(math.floor(n_per * T / dt_out + 1e-9)) + 1
+    _check_memory(g.shape[0], n_out, n_per)
     tk = np.arange(n_per) * T
     if callable(speed_ref):
         ref = np.asarray(speed_ref(tk), dtype=float) * np.ones(n_per)
@@ -759,7 +798,6 @@ def simulate_speed(
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out)
     cpar = _closed_cpar(scheme, ctl.MODE_SPEED, g[0], cur, loop, drive, 0.0)
     gains = np.hstack([g, np.zeros((g.shape[0], 1))])
-    n_out = int(math.floor(n_per * T / dt_out + 1e-9)) + 1
     out, en, st = run_kernel(P, cpar, gains, np.ascontiguousarray(TL), ref, n_out)
     settings = {"scheme": scheme, "fidelity": cfg.fidelity, "speed_gains": g.tolist(),
                 "current_gains": cur.tolist(), "duration": n_per * T}  # fmt: skip
@@ -844,6 +882,7 @@ def simulate(
     T = drive.T_pwm
     dur = n_per * T
     n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
+    _check_memory(pos.shape[0], n_out, n_per)
     try:  # the check torque_distortion makes on the bins, before the cost of the run
         fc, fs = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut,
                                   1.0 / dt_out, n_out - 1)  # fmt: skip

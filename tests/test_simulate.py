@@ -330,6 +330,27 @@ def test_bad_simulation_input_is_refused(kw, word):
         run_open_loop("six-step", **{"duration": 0.01, **kw})
 
 
+def test_a_run_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
+    """A long run at a fine output rate gets a clear refusal naming its size and the fix,
+    from every entry point and from the command line, instead of filling the memory (the
+    machine is made to report 64 MiB, of which 32 MiB are allowed: a 3 s closed-loop run
+    of one candidate, 6 MiB, passes, ten candidates or a 20 s run do not)."""
+    import bldc_course.cli as cli
+
+    S = sys.modules["bldc_course.simulate"]  # (the package's ``simulate`` is the function)
+    monkeypatch.setattr(S, "_physical_memory", lambda: 64 * 2**20)
+    S._check_memory(1, 30_001, 60_000)  # one candidate for 3 s
+    for call in (
+        lambda: S.run_open_loop("six-step", duty=0.5, duration=20.0, dt_out=1e-4),
+        lambda: S.simulate("six-step", duration=20.0),
+        lambda: S.simulate("six-step", np.ones((10, 3)), duration=3.0),
+        lambda: S.simulate_speed("six-step", duration=20.0),
+    ):
+        with pytest.raises(ParameterError, match=r"GiB.*dt_out"):
+            call()
+    assert cli.main(["simulate", "--scheme", "six-step", "--duration", "20"]) == 2
+
+
 def test_inlined_one_minus_exp_is_expm1_to_rounding():
     """The kernel's inlined series for 1 - exp(-h/tau) against libm, over its range and the
     libm fallback beyond it."""
