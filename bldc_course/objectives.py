@@ -43,14 +43,17 @@ __all__ = [
 
 #: Default cutoff of :func:`torque_distortion` between demanded torque and ripple (Hz).
 #:
-#: Below it lies the torque the motion demands: the reference changes every 0.1 s (10 Hz)
-#: and the closed position loop has a bandwidth of a few Hz to about 20 Hz, so the
-#: accelerating, braking and holding torque has its energy below a few tens of Hz.
-#: Above it lies the ripple: six-step commutation ripple at ``6 p omega / (2 pi)`` Hz
+#: The intent: below it the torque the reference demands, which changes every 0.1 s
+#: (10 Hz); above it the ripple: six-step commutation ripple at ``6 p omega / (2 pi)`` Hz
 #: (p = 7 pole pairs: 6.68 Hz per rad/s of mechanical speed, 334 Hz at 50 rad/s), the
-#: 20 kHz PWM ripple and current-loop ringing. 50 Hz separates the two for speeds above
-#: ``50 * 2 pi / (6 p) = 7.5 rad/s``; below that speed the commutation ripple is slow
-#: enough to count as demanded torque, which the notebooks show.
+#: 20 kHz PWM ripple and current-loop ringing. 50 Hz separates commutation ripple from
+#: the reference for speeds above ``50 * 2 pi / (6 p) = 7.5 rad/s``; below that speed
+#: the commutation ripple is slow enough to count as demanded torque. The cutoff is a
+#: choice, not a property of the loop: the tuned position loops cross over at tens to
+#: hundreds of Hz (lecture 4's search box reaches a third of the speed loop's bandwidth,
+#: about 370 Hz for six-step), and the acceleration and braking pulses of their moves,
+#: about a millisecond each, put most of their energy between 50 Hz and 1 kHz, above
+#: the cutoff. Lecture 4 shows that this motion torque, not ripple, dominates f2.
 F_CUT_DEFAULT = 50.0
 
 #: Penalty for f1 of a failed candidate (rad s). A position error cannot grow faster than

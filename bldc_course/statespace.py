@@ -514,7 +514,8 @@ def errata_numbers(motor=None, drive=None):
         ``eig_mech_block_printed``, ``spurious_oscillation_frequency``,
         ``spurious_oscillation_period``, ``spurious_slow_pole_printed``,
         ``spurious_slow_time_constant_printed``, ``B_columns_printed``, ``input_entries``,
-        ``kt_table``, ``kt_line_to_line_energy_consistent``, ``kt_ratio``,
+        ``kt_table``, ``kt_line_to_line_energy_consistent``, ``kt_ratio``, ``kt_dq_sinusoidal``,
+        ``kt_ratio_dq``,
         ``no_load_speed``, ``no_load_speed_text_18V``, ``no_load_speed_ll_ke``,
         ``no_load_speed_ll_ke_text_18V``, ``locked_rotor_current``,
         ``locked_rotor_torque_shape_form``, ``locked_rotor_torque_eq2``,
@@ -615,6 +616,10 @@ def errata_numbers(motor=None, drive=None):
             kt_ll, "N m/A", "2 ke: energy balance, two phases in series"
         ),
         "kt_ratio": _entry(TABLE_I["kt"] / kt_ll, "-", "Table I kt / (2 ke)"),
+        "kt_dq_sinusoidal": _entry(
+            1.5 * motor.ke, "N m/A", "3/2 ke: Te = (3/2) ke i_q, amplitude-invariant d-q (FOC)"
+        ),
+        "kt_ratio_dq": _entry(TABLE_I["kt"] / (1.5 * motor.ke), "-", "Table I kt / (3/2 ke)"),
         "no_load_speed": _entry(
             _no_load_speed(motor, drive.Vdc),
             "rad/s",

@@ -99,8 +99,12 @@ display(Markdown("\n".join(table)))
 # * **kt against ke.** Power balance of eq. 2, `Te omega = sum e_x i_x`, with
 #   `e_x = ke omega f_x` gives `Te = ke sum f_x i_x`: the per-phase torque constant *is*
 #   `ke`. With two phases conducting (six-step) the torque per ampere of line current is
-#   `2 ke = 0.094 N m/A`. Table I's `kt = 0.07 N m/A` matches neither; the model keeps
-#   energy consistency and ignores it.
+#   `2 ke = 0.094 N m/A`. Table I's `kt = 0.07 N m/A` is neither, but it is `3/2 ke =
+#   0.0705 N m/A` to within 1 %: the torque constant of a *sinusoidal* drive in
+#   amplitude-invariant d-q quantities, `Te = (3/2) ke i_q` with `i_q` the phase-current
+#   amplitude (lecture 2 derives it). So Table I most likely quotes FOC's constant. The
+#   model does not use `kt` at all: its torque follows from `ke` and the shape functions,
+#   which keeps it energy-consistent for either drive.
 # * **7 poles.** An odd number of poles does not exist; the 14-magnet rotor has 7 pole
 #   *pairs*, so eq. 4's `P/2 = 3.5` is half the physical electrical-to-mechanical ratio.
 # * **12 V or 18 V.** Table I says 12 V, the text 18 V; the no-load speed scales with it.
@@ -110,7 +114,8 @@ display(Markdown("\n".join(table)))
 #   per-phase reading as default; the exercise at the end explores the other.
 
 # %%
-for name in ("kt_table", "kt_line_to_line_energy_consistent", "kt_ratio"):
+for name in ("kt_table", "kt_line_to_line_energy_consistent", "kt_ratio", "kt_dq_sinusoidal",
+             "kt_ratio_dq"):  # fmt: skip
     show(name)
 for name in ("P_half_printed", "p_pole_pairs"):
     show(name)
@@ -127,9 +132,11 @@ print(
 )
 
 # %%
-# Checks: Table I's kt is 26 % below the energy-consistent 2 ke; P/2 is not an integer;
-# 18 V spins 1.5 times faster than 12 V; the line-to-line reading nearly doubles the speed.
+# Checks: Table I's kt is 26 % below six-step's 2 ke and within 1 % of the d-q constant
+# 3/2 ke; P/2 is not an integer; 18 V spins 1.5 times faster than 12 V; the line-to-line
+# reading nearly doubles the speed.
 assert abs(TABLE_I["kt"] / (2 * motor.ke) - 1) > 0.2
+assert abs(E["kt_ratio_dq"]["value"] - 1) < 0.01
 assert E["P_half_printed"]["value"] != int(E["P_half_printed"]["value"]) and motor.p == 7
 w12, w18 = E["no_load_speed"]["value"], E["no_load_speed_text_18V"]["value"]
 assert math.isclose(w18 / w12, paper_text_drive().Vdc / drive.Vdc, rel_tol=1e-12)
@@ -192,8 +199,10 @@ print("f(x, u) - (A x + B u) =", list(steps["linearity_residual"]))
 
 # %% [markdown]
 # "Frozen" hides something: `f_x` depends on `theta_e`, so the true Jacobian has a
-# `theta_e` column that eqs. 6-7 (and our `A`) drop. It is what the linearisation
-# lecture keeps:
+# `theta_e` column that eqs. 6-7 (and our `A`) drop. The linearisation lecture gets rid
+# of it differently: it *averages* the model over a sector first (six-step) or turns it
+# into the rotor frame (FOC), after which nothing depends on `theta_e` and the column is
+# zero. Here it is not, and it is large where a phase's back-EMF changes fastest:
 
 # %%
 display(Math(r"\partial f / \partial \theta_e = " + sp.latex(steps["dropped_theta_column"])))

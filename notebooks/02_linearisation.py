@@ -91,9 +91,13 @@ print(sys6)
 #
 # ## 2. FOC: the rotor-frame (d-q) model
 #
-# With the amplitude-invariant Clarke and Park transforms on the rotor angle, a
-# sinusoidal machine's three phase equations become two, in which the back-EMF is a
-# constant `ke omega` on the q axis and the speed couples the axes through `p omega Ls`:
+# With the amplitude-invariant Clarke and Park transforms on the angle of the magnet's
+# d axis, a sinusoidal machine's three phase equations become two, in which the
+# back-EMF is a constant `ke omega` on the q axis and the speed couples the axes through
+# `p omega Ls`. Mind the angle: the package's back-EMF of phase a goes as
+# `sin(theta_e)`, so the flux linkage of phase a is `-(ke/p) cos(theta_e)` and the
+# magnet's d axis lies at `theta_e + pi`; Park on `theta_e` itself would put the
+# back-EMF on the *negative* q axis (`control.park` uses `theta_e + pi`):
 #
 # `Ls did/dt = vd - R id + p omega Ls iq`,
 # `Ls diq/dt = vq - R iq - p omega Ls id - ke omega`,
@@ -290,8 +294,9 @@ plots.bode(
 # with the operating duty `d0`, one with `d0 + Δd`. Both models are exactly linear in
 # the input, so by superposition the *difference* of the two runs is the step response
 # of the plant; the linear model predicts it as `Δd * (d -> omega)`. The runs start just
-# after a Hall commutation, so the first sector (3.5 ms at 38 rad/s, less for the
-# large step, which accelerates) is free of commutations.
+# after a Hall commutation, so the first sector is free of commutations: `(pi/3) / p /
+# omega` = 3.9 ms at the operating 38 rad/s, less for the stepped run, which
+# accelerates and leaves it first (the comparison's window, printed below).
 
 # %%
 d0 = op_load.u("d")
@@ -308,6 +313,7 @@ for dd in (0.05, 0.5):  # small and large: 5 % and 50 % of full duty
         np.max(np.abs(dw[first] - y[first])) / abs(y[-1]),  # first sector, of the final
         dw[late].mean() / y[-1] - 1.0,  # mean over the last 10 ms against the DC gain
         run.t[first][-1],
+        dw[late].mean() - y[-1],  # the same in rad/s
     )
     cases[f"duty step {d0:.1f} → {d0 + dd:.2f}, 20 mN m"] = {
         "switching model": (run.t, dw),
@@ -316,7 +322,7 @@ for dd in (0.05, 0.5):  # small and large: 5 % and 50 % of full duty
     print(
         f"Δd = {dd}: first sector ({1e3 * errs[dd][2]:.2f} ms) largest error "
         f"{100 * errs[dd][0]:.1f} % of the final change; mean of the last 10 ms "
-        f"{100 * errs[dd][1]:+.1f} % against the DC gain"
+        f"{100 * errs[dd][1]:+.1f} % ({errs[dd][3]:+.2f} rad/s) against the DC gain"
     )
 plots.step_comparison(cases, title="Six-step: linear model over the switching simulation")
 
@@ -324,16 +330,19 @@ plots.step_comparison(cases, title="Six-step: linear model over the switching si
 # Until the first commutation the averaged model follows the switching one closely, at
 # 5 % and at 50 % of full duty: nothing nonlinear happens in between (the motor current
 # stays continuous under this load). After it, every commutation takes a bite out of the
-# torque (lecture 1), the speed dips, and the mean falls a little short of the DC gain
-# — by more the faster the motor turns, since commutations come more often.
+# torque (lecture 1), the speed dips, and the mean falls a little short of the DC gain:
+# by more rad/s the faster the motor turns, since commutations come more often, though
+# by less *in per cent* for the large step, whose change grows faster still.
 
 # %%
 # Checks (tolerances stated): within the first Hall sector the linear step response is
 # within 5 % of the final speed change of the switching model, small and large step;
 # the mean over the last 10 ms is within 5 % of the DC-gain prediction, and below it.
-for dd, (e_first, e_mean, _t) in errs.items():
+# the shortfall in rad/s is larger for the large step (the faster motor).
+for dd, (e_first, e_mean, _t, _dw) in errs.items():
     assert e_first < 0.05, (dd, e_first)
     assert -0.05 < e_mean < 0.0, (dd, e_mean)
+assert errs[0.5][3] < errs[0.05][3] < 0.0
 
 # %% [markdown]
 # **FOC.** The same two-run experiment with a q-voltage step, first on a motor with a
@@ -345,7 +354,10 @@ sine = motor.replace(emf_shape="sinusoidal")
 vd0, vq0 = opf.u("vd"), opf.u("vq")
 G_vq = lin.siso_tf(lin.linearise(sysf, opf), "vq", "omega")
 cases_f, errs_f = {}, {}
-for dv in (0.2, 3.0):  # 5 % and 75 % of the operating vq
+STEPS_V = (0.2, 2.8)  # 5 % and 70 % of the operating vq (V): the large one ends inside
+# the SVPWM range |v| <= Vdc/sqrt(3) (a larger one would test the modulator's limit)
+assert math.hypot(vd0, vq0 + max(STEPS_V)) < drive.Vdc / math.sqrt(3)
+for dv in STEPS_V:
     run = run_open_loop("foc", v_dq=[(vd0, vq0), (vd0, vq0 + dv)], duration=0.02,
                         load_torque=TL, omega0=50.0, dt_out=1e-5, motor=sine)  # fmt: skip
     dw = run.omega[1] - run.omega[0]
@@ -360,7 +372,7 @@ plots.step_comparison(cases_f, title="FOC on a sinusoidal motor: d-q model over 
 
 # %% [markdown]
 # The d-q model holds to a fraction of a percent, even for the large step, which moves
-# the speed from 50 to over 110 rad/s: the cross-coupling changes with speed, but it
+# the speed from 50 to about 110 rad/s: the cross-coupling changes with speed, but it
 # barely matters for `vq -> omega`.
 #
 # Now the paper's motor, whose back-EMF is *trapezoidal*. Its fundamental is larger than

@@ -97,10 +97,13 @@ show_code(pi_step.py_func)
 #
 # With the back-EMF and the cross-coupling treated as disturbances each d-q axis is
 # `1/(Ls s + R)`. Internal-model control cancels the plant pole with the PI zero,
-# `ki/kp = R/Ls`, leaving `L = kp/(Ls s)` and a first-order closed loop of bandwidth
-# `kp/Ls`. At `f_bw = f_pwm/20 = 1 kHz`: `kp = 2 pi f_bw Ls`, `ki = 2 pi f_bw R`. The
-# delay costs `360 f_bw 1.5 Ts = 27°`, so the phase margin is about 63°; the exact value
-# comes from the sampled loop.
+# `ki/kp = R/Ls`, leaving `L = kp/(Ls s)`, which crosses over at `kp/Ls`: without delay a
+# first-order closed loop of that bandwidth. At `f_bw = f_pwm/20 = 1 kHz`: `kp = 2 pi f_bw
+# Ls`, `ki = 2 pi f_bw R`. The delay costs `360 f_bw 1.5 Ts = 27°`, so the phase margin
+# is about 63°; the exact value comes from the sampled loop. The delay also lifts the
+# closed loop around and above the crossover, so its -3 dB bandwidth (the table's last
+# row) lies well above `f_bw`, at about 2.7 kHz: `f_bw` is the design's crossover, not
+# the closed loop's bandwidth.
 
 # %%
 cur = lin.design_current_pi(motor, drive)
@@ -128,6 +131,7 @@ assert cur.phase_margin_deg >= 60.0
 assert abs(cur.phase_margin_deg - cur.phase_margin_estimate_deg) < 2.0
 assert m_i0["phase_margin_deg"] - cur.phase_margin_deg > 15.0
 assert cur.gain_margin_db > 6.0
+assert 2.5e3 < cur.closed_loop_bandwidth_hz < 3e3  # "about 2.7 kHz", above f_bw = 1 kHz
 
 # %% [markdown]
 # ## 3. The speed PI from a phase-margin target
@@ -525,7 +529,7 @@ else:
 #   the phase margin by `360 f_c Ts` (7° for six-step; less for FOC, whose delay hides
 #   inside the current loop), and a design that forgets it keeps only 51.5° of its 60°.
 # * Linear designs for PM = 60°: six-step crosses over near 390 Hz, FOC near 460 Hz
-#   (current loops by IMC at 1 kHz, PM 64°).
+#   (current loops by IMC, crossover 1 kHz, PM 64°).
 # * On the switching model the linear design holds where the drive conducts
 #   continuously (six-step under load, FOC on a sinusoidal motor) and not at light
 #   load (six-step DCM) or with a trapezoidal motor under FOC (21.6 % more torque per

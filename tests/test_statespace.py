@@ -272,6 +272,9 @@ def test_errata_numbers():
     assert math.isnan(v["locked_rotor_torque_eq2"])
     assert v["kt_ratio"] == pytest.approx(0.745, abs=5e-4)
     assert v["kt_line_to_line_energy_consistent"] == pytest.approx(0.094)
+    # Table I's kt is FOC's d-q constant 3/2 ke = 0.0705 N m/A to 0.7 %
+    assert v["kt_dq_sinusoidal"] == pytest.approx(0.0705)
+    assert v["kt_ratio_dq"] == pytest.approx(0.07 / 0.0705, abs=1e-4)
     assert v["P_half_printed"] == 3.5 and v["p_pole_pairs"] == 7
     assert v["A_omega_theta_printed"] == 3.5 and v["A_omega_theta_corrected"] == 0
     assert v["A_theta_omega_printed"] == -3.5 and v["A_theta_omega_corrected"] == 7
