@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["Trajectory", "random_trajectory"]
+__all__ = ["Trajectory", "random_trajectory", "time_optimal_motion"]
 
 # Tolerance (s) when fitting moves into a duration, so that 0.4 / 0.1 counts as 4.
 _T_TOL = 1e-12
@@ -346,3 +346,122 @@ def random_trajectory(
         load_steps=tuple(load_steps),
         seed=int(seed),
     )
+
+
+def time_optimal_motion(traj, motor, drive, w_max, duty_max=1.0, fs=1e5, current_lag=False):
+    """The fastest motion through ``traj``'s moves that the six-step drive allows, with no
+    ripple of any kind: a reference for what the torque of a *move* costs in f2.
+
+    The rotor starts at rest at the reference at ``t = 0``, where
+    :func:`~bldc_course.simulate.simulate` starts it. Each move starts from rest at its
+    time, accelerates at full duty ``duty_max``, cruises at the speed limit ``w_max``
+    (rad/s) if it gets there, and brakes at full reverse duty so as to stop on its target.
+    The drive is the duty-averaged six-step model in steady state (two phases in series,
+    the inductance neglected): at mechanical speed ``w`` (rad/s) and duty ``d`` it gives
+    the torque ``ke (d Vdc - 2 ke w) / R`` (N m), the torque-speed line from the stall
+    torque ``ke Vdc / R`` to the no-load speed. With
+    ``J w' = T - B w`` both acceleration and braking are first-order in ``w`` with the
+    time constant ``J / (2 ke^2 / R + B)`` (the electromechanical 0.61 ms of the paper's
+    motor), so every phase of a move has a closed form; a move too short to reach
+    ``w_max`` peaks where its acceleration and braking curves meet (found by bisection).
+    No load (``traj``'s load steps are ignored).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        Step reference (``ramp`` is ignored: the motion is as fast as the drive allows).
+    motor : MotorPars
+    drive : DrivePars
+    w_max : float
+        Speed limit (rad/s), ``0 < w_max <`` the no-load speed.
+    duty_max : float
+        Duty limit (-), ``0 < duty_max <= 1``.
+    fs : float
+        Sample rate (Hz); samples at the bin centres ``(n + 1/2) / fs``.
+    current_lag : bool
+        Pass the torque through the first-order lag of the line current, ``Ls / R`` (s):
+        the torque as far as a real current could follow the steps. The position stays
+        that of the unlagged motion.
+
+    Returns
+    -------
+    t, theta, torque : numpy.ndarray
+        Sample times (s), mechanical position (rad), electromagnetic torque (N m).
+
+    Raises
+    ------
+    ValueError
+        When ``w_max`` or ``duty_max`` is out of range, or a move does not end before the
+        next one starts (or the run ends).
+    """
+    ke, R, J, B = motor.ke, motor.R, motor.J, motor.B
+    k_w = 2.0 * ke * ke / R + B  # torque lost per rad/s (N m s): back-EMF through 2R, friction
+    tau = J / k_w  # s
+    T_s = ke * duty_max * drive.Vdc / R  # torque at standstill (N m)
+    w_inf = T_s / k_w  # the speed the acceleration heads for (rad/s)
+    if not (0.0 < duty_max <= 1.0):
+        raise ValueError(f"duty_max = {duty_max!r}: allowed is 0 < duty_max <= 1")
+    if not (0.0 < w_max < w_inf):
+        raise ValueError(
+            f"w_max = {w_max!r} rad/s: allowed is 0 < w_max < {w_inf:.4g} rad/s, the no-load "
+            "speed at duty_max"
+        )
+
+    def accel(w):  # time (s) and distance (rad) from rest to w
+        ta = -tau * math.log1p(-w / w_inf)
+        return ta, w_inf * ta - w * tau
+
+    def brake(w):  # time (s) and distance (rad) from w to rest
+        tb = tau * math.log1p(w / w_inf)
+        return tb, w * tau - w_inf * tb
+
+    def peak(D):  # peak speed (rad/s) of a move of D (rad)
+        if sum(p[1] for p in (accel(w_max), brake(w_max))) <= D:
+            return w_max
+        lo, hi = 0.0, w_max
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if accel(mid)[1] + brake(mid)[1] > D else (mid, hi)
+        return 0.5 * (lo + hi)
+
+    t = (np.arange(int(round(traj.duration * fs))) + 0.5) / fs
+    prev = float(traj.reference(0.0))  # where simulate() starts the rotor (a move at 0 is done)
+    theta = np.full_like(t, prev)
+    torque = np.zeros_like(t)
+    ends = list(traj.times[1:]) + [traj.duration]
+    for t0, t1, target in zip(traj.times, ends, traj.targets, strict=True):
+        D, sgn = abs(target - prev), math.copysign(1.0, target - prev)
+        wp = peak(D) if D > 0 else 0.0
+        (ta, xa), (tb, xb) = accel(wp), brake(wp)
+        tc = (D - xa - xb) / wp if wp > 0 else 0.0
+        if t0 + ta + tc + tb > t1:
+            raise ValueError(
+                f"the move at {t0:g} s takes {1e3 * (ta + tc + tb):.3g} ms and does not end "
+                f"before the next one or the end of the run, at {t1:g} s"
+            )
+        u = t[t >= t0] - t0
+        e_a = np.exp(-u / tau)
+        v = np.maximum(u - ta - tc, 0.0)
+        e_b = np.exp(-v / tau)
+        w_a = w_inf * (1.0 - e_a)  # accelerating (rad/s)
+        w_b = (wp + w_inf) * e_b - w_inf  # braking
+        x_b = xa + wp * tc + (wp - w_b) * tau - w_inf * v  # braking (rad)
+        x = np.select(
+            [u < ta, u < ta + tc, u < ta + tc + tb],
+            [w_inf * u - w_a * tau, xa + wp * (u - ta), x_b],
+            D,
+        )
+        T = np.select(
+            [u < ta, u < ta + tc, u < ta + tc + tb],
+            [T_s - (k_w - B) * w_a, B * wp, -T_s - (k_w - B) * w_b],
+            0.0,
+        )
+        theta[t >= t0] = prev + sgn * x
+        torque[t >= t0] = sgn * T
+        prev = target
+    if current_lag:  # y[n] = a y[n-1] + (1 - a) x[n], the step-invariant first-order lag
+        from scipy.signal import lfilter
+
+        a = math.exp(-1.0 / (fs * motor.Ls / R))
+        torque = lfilter([1.0 - a], [1.0, -a], torque)
+    return t, theta, torque

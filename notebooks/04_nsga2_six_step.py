@@ -68,6 +68,7 @@ from bldc_course import (
     tune,
 )
 from bldc_course import objectives as obj
+from bldc_course.trajectory import time_optimal_motion
 from bldc_course.tuning import (
     REPRODUCE_RTOL,
     crowding_distance,
@@ -515,21 +516,21 @@ display(Markdown("\n".join(rows)))
 #
 # * *"Solution 1, with its faster response, is well-suited for ... quick positioning."*
 #   Solution 1 (min f1) settles no slower than the min-f2 solution: **holds** (on all ten
-#   fronts of the seed study of the third point; f1 rewards a quick arrival).
+#   runs of the study below; f1 rewards a quick arrival).
 # * *"Solution 6, which exhibits the lowest steady-state error, is ideal for precision
 #   instruments."* See the next point: the steady-state error is not what the end of the
-#   front is chosen by. Solution 1 ends the final hold within 1 mrad on all ten fronts
-#   of that study.
+#   front is chosen by. Solution 1 ends the final hold within 1 mrad on all ten runs of
+#   the study.
 # * *"Similarities between Solutions 1 and 6, with Solution 6 exhibiting slightly improved
 #   damping after the transition."* With a speed loop much faster than the position
 #   loop, the position loop is second order, `(1 + kd) s² + kp s + ki`, with damping ratio
 #   `ζ = kp / (2 sqrt(ki (1 + kd)))`: below 1 it overshoots and rings. The cell below
 #   computes ζ and the overshoot of the three solutions and says which way this run
-#   goes. In ten runs of this search made while writing the course (seeds 0-9) the
-#   min-f2 end was always the less damped of the two: ζ from 0.0 to 0.6 against about
-#   1 or more for solution 1, the largest overshoot 17-304 % against 1-7 %; in seven of
-#   the ten its error at the end of the final hold was still above 10 µrad. Its torque
-#   keeps oscillating where solution 1's is a short braking pulse, yet it has the lowest
+#   goes; the study after it repeats this on ten runs of the search (seeds 0-9). In
+#   every one the min-f2 end is the less damped of the two, with ζ well below 1 against
+#   about 1 or more for solution 1, and it overshoots far more; in about half of them its
+#   error at the end of the final hold is still above 10 µrad. Its torque keeps
+#   oscillating where solution 1's is a short braking pulse, yet it has the lowest
 #   f2 (section 11 shows why). **Refuted**, and with it the "lowest steady-state
 #   error": the error at the end of a hold is the integrator's business, and the least
 #   damped solution is the one most likely still to be moving.
@@ -549,7 +550,7 @@ print(
     "the paper's 'improved damping' of the min-f2 solution:",
     "holds in this run" if zeta[2] > zeta[0] else "refuted in this run",
 )
-# Checks that held on every front of the ten-seed study: the fastest-arriving solution
+# Checks on this run (the study below makes them on ten): the fastest-arriving solution
 # settles no slower than the softest one (a solution that never settles counts as
 # infinitely slow) and ends the hold within 1 mrad; solution m is the less damped of
 # the two (smaller ζ) and overshoots more.
@@ -558,6 +559,83 @@ assert settle_[0] <= settle_[2]
 assert final_err[0] < 1e-3
 if not QUICK:  # the full run's front
     assert zeta[2] < zeta[0] and overshoot[2] > overshoot[0]
+
+# %% [markdown]
+# ### The same on ten runs
+#
+# One front is one draw (lecture 5 measures how much), so the verdicts above are checked
+# on ten runs of this search, seeds 0-9 (saved and loaded like the first; a run takes
+# about half a second): per run, the damping ratio ζ, the largest overshoot and the error
+# at the end of the final hold of the front's two ends, and how the torque energies
+# change from the knee to the min-f2 end.
+
+# %%
+EDGES = [0.0, 50.0, 500.0, 2000.0, 5e4]  # torque bands (Hz), for section 11 as well
+
+
+def bands_of(res, k):
+    """obj.torque_band_energies of candidate k of a simulation (its first sample is not a bin)."""
+    fs = 1.0 / (res.t[1] - res.t[0])
+    return obj.torque_band_energies(res.torque_mean[k, 1:], res.torque_sq_mean[k, 1:], fs, EDGES)
+
+
+STUDY_SEEDS = (SEED, 1) if QUICK else tuple(range(10))
+study = []  # per seed: zeta, overshoot (%), settling (s), final error (rad), E_low, E_high
+for sd in STUDY_SEEDS:
+    r_sd = run if sd == SEED else tuned(f"six-step-seed{sd}", SCHEME, pop_size=POP,
+                                        n_gen=N_GEN, seed=sd)[0]  # fmt: skip
+    ch = select_solutions(r_sd)
+    G = np.array([ch[k].gains for k in keys])  # min f1, knee, min f2
+    res_sd = simulate(SCHEME, G, motor=motor, trajectory=trajectory)
+    m_sd = [obj.move_metrics(res_sd.t, res_sd.theta_m[k], trajectory) for k in range(len(keys))]
+    st_sd = np.array([np.nanmean(m[:, 0]) for m in m_sd])
+    b_sd = np.array([bands_of(res_sd, k) for k in range(len(keys))])
+    study.append(
+        dict(
+            zeta=G[:, 0] / (2 * np.sqrt(G[:, 1] * (1 + G[:, 2]))),
+            overshoot=np.array([np.max(m[:, 1]) for m in m_sd]),
+            settle=np.where(np.isnan(st_sd), np.inf, st_sd),
+            final=np.asarray(res_sd.objectives["final_error"]),
+            E_lo=b_sd[:, 0],
+            E_hi=b_sd[:, 1:].sum(axis=1),
+        )
+    )
+rows = [
+    "| seed | ζ: min f1, min f2 | max overshoot (%): min f1, min f2 | final error of min f2 "
+    "(µrad) | knee -> min f2: E_low, E_high |",
+    "|---" * 5 + "|",
+]
+for sd, q in zip(STUDY_SEEDS, study, strict=True):
+    rows.append(
+        f"| {sd} | {q['zeta'][0]:.2f}, {q['zeta'][2]:.2f} | {q['overshoot'][0]:.0f}, "
+        f"{q['overshoot'][2]:.0f} | {1e6 * q['final'][2]:.1f} | "
+        f"x {q['E_lo'][2] / q['E_lo'][1]:.2f}, x {q['E_hi'][2] / q['E_hi'][1]:.2f} |"
+    )
+display(Markdown("\n".join(rows)))
+col = {k: np.array([q[k] for q in study]) for k in study[0]}  # (run, solution) per figure
+n_runs = len(study)
+print(
+    f"min-f2 end less damped than solution 1 in {np.sum(col['zeta'][:, 2] < col['zeta'][:, 0])}"
+    f" of {n_runs} runs (ζ {col['zeta'][:, 2].min():.2f}-{col['zeta'][:, 2].max():.2f} "
+    f"against {col['zeta'][:, 0].min():.2f}-{col['zeta'][:, 0].max():.2f}); overshoot "
+    f"{col['overshoot'][:, 2].min():.0f}-{col['overshoot'][:, 2].max():.0f} % against "
+    f"{col['overshoot'][:, 0].min():.0f}-{col['overshoot'][:, 0].max():.0f} %; final error "
+    f"above 10 µrad in {np.sum(col['final'][:, 2] > 1e-5)} of {n_runs}; from the knee to the "
+    f"min-f2 end E_low grew and E_high shrank in "
+    f"{np.sum((col['E_lo'][:, 2] > col['E_lo'][:, 1]) & (col['E_hi'][:, 2] < col['E_hi'][:, 1]))}"
+    f" of {n_runs}"
+)
+
+# %%
+# Checks on every run of the study (the verdicts above): solution 1 settles no slower than
+# the min-f2 end and ends the hold within 1 mrad; the min-f2 end is the less damped and
+# overshoots more, and has more torque energy below 50 Hz than solution 1.
+if not QUICK:
+    assert np.all(col["settle"][:, 0] <= col["settle"][:, 2])
+    assert np.all(col["final"][:, 0] < 1e-3)
+    assert np.all(col["zeta"][:, 2] < col["zeta"][:, 0])
+    assert np.all(col["overshoot"][:, 2] > col["overshoot"][:, 0])
+    assert np.all(col["E_lo"][:, 2] > col["E_lo"][:, 0])
 
 # %% [markdown]
 # ## 11. What f2 measures here: where the torque's energy lies
@@ -572,15 +650,6 @@ if not QUICK:  # the full run's front
 # (above 50 kHz) comes from the exact bin means of torque².
 
 # %%
-EDGES = [0.0, 50.0, 500.0, 2000.0, 5e4]
-
-
-def bands_of(res, k):
-    """obj.torque_band_energies of candidate k of a simulation (its first sample is not a bin)."""
-    fs = 1.0 / (res.t[1] - res.t[0])
-    return obj.torque_band_energies(res.torque_mean[k, 1:], res.torque_sq_mean[k, 1:], fs, EDGES)
-
-
 res3f = simulate(SCHEME, G3, motor=motor, trajectory=trajectory, dt_out=1e-5)
 bands3 = np.array([bands_of(res3f, k) for k in range(len(keys))])
 f2_bands = np.sqrt(bands3[:, 1:].sum(axis=1) / bands3[:, 0])
@@ -610,54 +679,35 @@ assert np.allclose(res3f.objectives["thd"], res3.objectives["thd"], rtol=1e-2)
 #
 # 1. **No PWM.** The duty-averaged inverter (`inverter="average"`) removes the PWM
 #    ripple and the switching-level commutation transients.
-# 2. **No ripple at all.** A rotor that moves time-optimally under the same limits,
-#    accelerating at a constant torque `T_max` to `w_max`, cruising, braking at `-T_max`,
-#    has a torque of perfect rectangles: no ripple of any kind. Its f2 is computed with
-#    the same function, for `T_max` = the six-step stall torque `ke Vdc / R`.
-
+# 2. **No ripple at all.** The fastest motion the drive allows
+#    (`trajectory.time_optimal_motion`): each move at full duty up the drive's
+#    torque-speed line (from the stall torque `ke Vdc / R` at rest to 22 mN m at
+#    `w_max`), a cruise at `w_max`, and full reverse duty to stop on the target. Its
+#    torque has no ripple of any kind. Its f2 is computed with the same function, once
+#    with the torque stepping as the averaged drive's steady state would (the inductance
+#    neglected), once through the lag of the line current (`Ls / R` = 164 us), which is
+#    as fast as a real current can follow.
 
 # %%
-def ideal_motion(traj, motor, w_max, T_max, fs=1e5):
-    """Time-optimal bang-cruise-bang moves: times (s), position (rad), torque (N m)."""
-    t = (np.arange(int(round(traj.duration * fs))) + 0.5) / fs  # bin centres
-    a = T_max / motor.J
-    pos, w = np.zeros_like(t), np.zeros_like(t)
-    ends = list(traj.times[1:]) + [traj.duration + 1.0]
-    prev = traj.reference(0.0)
-    for t0, t1, target in zip(traj.times, ends, traj.targets, strict=True):
-        D, s = abs(target - prev), np.sign(target - prev)
-        wp = min(w_max, math.sqrt(a * D))  # peak speed: triangle if the move is short
-        ta, tc = wp / a, (D - wp * wp / a) / wp if D > 0 else 0.0
-        u = t - t0
-        x = np.select(
-            [u < ta, u < ta + tc, u < 2 * ta + tc],
-            [
-                0.5 * a * u**2,
-                0.5 * a * ta**2 + wp * (u - ta),
-                D - 0.5 * a * np.maximum(2 * ta + tc - u, 0) ** 2,
-            ],
-            D,
-        )
-        v = np.select([u < ta, u < ta + tc, u < 2 * ta + tc], [a * u, wp, a * (2 * ta + tc - u)], 0)
-        seg = (t >= t0) & (t < t1)
-        pos[seg], w[seg] = prev + s * x[seg], s * v[seg]
-        prev = target
-    torque = motor.J * np.gradient(w, 1.0 / fs) + motor.B * w
-    return t, pos, torque
-
-
-T_stall = motor.ke * DrivePars().Vdc / motor.R  # two phases: 2 ke * Vdc / (2 R)
-t_i, pos_i, T_i = ideal_motion(trajectory, motor, W_MAX, T_stall)
-Tb = T_i.reshape(-1, 10).mean(axis=1)  # 100 us bins, as the tuning's objectives use
-f2_ideal = obj.torque_distortion(Tb, 1e4)
+drive_limits = dict(w_max=W_MAX, duty_max=LoopCfg().duty_max)
+t_i, pos_i, T_i = time_optimal_motion(trajectory, motor, DrivePars(), **drive_limits)
+_, _, T_il = time_optimal_motion(trajectory, motor, DrivePars(), **drive_limits, current_lag=True)
+f2_ideal, f2_ideal_lag = (
+    obj.torque_distortion(x.reshape(-1, 10).mean(axis=1), 1e4)  # 100 us bins, as tuning's
+    for x in (T_i, T_il)
+)
 iae_ideal = obj.iae(t_i, trajectory.reference(t_i), pos_i)
 res_avg = simulate(
     SCHEME, G3[:1], motor=motor, trajectory=trajectory, inverter="average", dt_out=1e-5
 )
 bands_avg = bands_of(res_avg, 0)
 # 10 us samples of a piecewise-smooth torque
-ideal_bands = obj.torque_band_energies(T_i, T_i**2, 1e5, EDGES)
-print(f"ideal ripple-free motion: f1 = {iae_ideal:.5f} rad s, f2 = {f2_ideal:.3f}")
+ideal_bands = obj.torque_band_energies(T_il, T_il**2, 1e5, EDGES)
+print(
+    f"fastest ripple-free motion: f1 = {iae_ideal:.5f} rad s, f2 = {f2_ideal:.3f} "
+    f"({f2_ideal_lag:.3f} with the current's lag); the front: f1 from {F[:, 0].min():.5f} "
+    f"rad s, f2 {F[:, 1].min():.3f} .. {F[:, 1].max():.3f}"
+)
 print(
     f"solution 1, averaged inverter: f2 = {res_avg.objectives['thd'][0]:.3f} "
     f"(switching: {res3.objectives['thd'][0]:.3f})"
@@ -668,7 +718,7 @@ plots.energy_bands(
         labels3[1]: bands3[1],
         labels3[2]: bands3[2],
         f"{labels3[0]}, averaged inverter": bands_avg,
-        "ideal time-optimal motion (no ripple)": ideal_bands,
+        "fastest motion, no ripple (current's lag)": ideal_bands,
     },
     EDGES,
     title="Torque energy per band: what f2 puts above and below 50 Hz",
@@ -677,21 +727,30 @@ plots.energy_bands(
 # %%
 # Checks: (1) for solution 1 the 50 Hz-2 kHz bands (motion pulses and commutation) hold
 # ten times the energy of the PWM band and the in-bin energy together; (2) removing the
-# PWM changes f2 by less than 20 %; (3) a torque without any ripple has f2 > 1, and above
-# every point of the front: f2 cannot tell ripple from a decisive move.
+# PWM changes f2 by less than 20 %; (3) a torque without any ripple, and tracking better
+# than any solution, has f2 > 1, above the front's low end even with the current's lag:
+# f2 cannot tell ripple from a decisive move; (4) the lag, which smooths the edges,
+# lowers it.
 b1 = bands3[0]
 assert b1[1] + b1[2] > 10 * (b1[3] + b1[4])
 assert abs(res_avg.objectives["thd"][0] / res3.objectives["thd"][0] - 1) < 0.2
-assert f2_ideal > 1 and f2_ideal > F[:, 1].max()
+assert iae_ideal < F[:, 0].min()
+assert f2_ideal > f2_ideal_lag > max(1.0, F[:, 1].min())
+assert (round(f2_ideal_lag, 1), round(f2_ideal, 1)) == (3.9, 4.8)  # as the text says
+if not QUICK:  # the bands against solution 1 of the converged front, as the text says
+    assert ideal_bands[1] > b1[1] and ideal_bands[2] < 0.6 * b1[2]
 
 # %% [markdown]
 # Without PWM (the averaged inverter) the energy above 2 kHz is gone, yet f2 of solution 1
 # changes by less than a fifth (checked above; the 500-2000 Hz band even grows a little,
-# the averaged drive commutates a little harder). The ripple-free
-# motion has *more* energy than solution 1 in every band above 50 Hz: its rectangular
-# pulses have sharp edges. So the f2 of this model is, to first order, a measure of how
-# *impulsive the motion's own torque* is, and only to second order of ripple. The ideal
-# ripple-free move, which is also (almost) IAE-optimal, has the *highest* f2 of all.
+# the averaged drive commutates a little harder). The fastest ripple-free motion tracks
+# better than every solution of the front (its f1 is lower: it needs no loop to get
+# there) and has as much energy as solution 1 between 50 and 500 Hz, where most of f2's
+# high band lies; only above 500 Hz does the current's lag take about half of it away.
+# Its f2, 3.9 with the lag and 4.8 without, is as high as the front's fast end. So the
+# f2 of this model is, to first order, a measure of how *impulsive the motion's own
+# torque* is, and only to second order of ripple: a motion with no ripple at all, and
+# the best tracking, scores among the worst.
 # Along the front, f2 falls mostly because the solutions brake more softly, which moves
 # braking torque from above 50 Hz to below it, and partly because the slower solutions
 # ring: a 30-50 Hz oscillation of the position needs torque below 50 Hz, which f2 counts
@@ -717,9 +776,9 @@ display(Markdown("\n".join(rows)))
 
 # %%
 # Checks: the bands give the front's f2; the min-f2 end has more low-band energy than
-# solution 1 (it held on every front of the ten-seed study). From the knee to the min-f2
+# solution 1 (as on every run of the study in section 10). From the knee to the min-f2
 # end the split between the two effects is the run's: E_low grew and E_high shrank on
-# three of those ten fronts, on the others not both.
+# some runs of the study, on the others not both (its table).
 assert np.allclose(np.sqrt(E_hi / E_lo), F[:, 1], rtol=1e-6)
 assert E_lo[-1] > E_lo[0]
 i_knee = choices["knee"].index
@@ -764,8 +823,8 @@ panel
 # * The speed limit sets a floor `sum d²/(2 w_max)` under f1, a few per cent below the
 #   front's fastest solution; how far the front reaches beyond it is the run's.
 # * The torque energy above 50 Hz is mostly the motion's acceleration pulses, not
-#   commutation or PWM ripple; a perfectly smooth time-optimal move has a *higher* f2
-#   than the front. The min-f2 end is the less damped one (smaller
+#   commutation or PWM ripple; the fastest motion the drive allows, with no ripple at
+#   all, has an f2 as high as the front's fast end. The min-f2 end is the less damped one (smaller
 #   `ζ = kp / (2 sqrt(ki (1 + kd)))`, more overshoot, on every run of the seed study):
 #   the paper's "lowest steady-state error" and "improved damping" for it do not hold.
 #

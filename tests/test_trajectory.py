@@ -165,3 +165,58 @@ def test_trajectory_refuses_inconsistent_fields(kwargs, name):
 def test_reference_refuses_non_finite_times():
     with pytest.raises(ValueError, match="t contains NaN"):
         random_trajectory().reference([0.1, np.nan])
+
+
+def test_time_optimal_motion_obeys_newton_and_the_drives_limits():
+    """The ripple-free reference motion: stops on every target, never exceeds w_max, its
+    torque is Newton's J w' + B w of its own motion and lies on the drive's torque-speed
+    line while accelerating (full duty) and braking (full reverse duty); a short move
+    peaks below w_max; the current's lag keeps the torque's area and lowers f2."""
+    from bldc_course import DrivePars, MotorPars
+    from bldc_course import objectives as obj
+    from bldc_course.trajectory import time_optimal_motion
+
+    m, d = MotorPars(), DrivePars()
+    tr = Trajectory(duration=0.3, times=(0.0, 0.05, 0.15), targets=(0.5, -2.0, -1.95))
+    fs = 1e5
+    t, th, T = time_optimal_motion(tr, m, d, w_max=100.0, fs=fs)
+    for t1, target in zip((0.15, 0.3), tr.targets[1:], strict=True):
+        assert th[np.searchsorted(t, t1) - 1] == pytest.approx(target, abs=1e-9)
+    assert th[0] == 0.5  # starts where simulate() starts the rotor
+    w = np.gradient(th, 1 / fs)
+    assert np.max(np.abs(w)) <= 100.0 + 1e-6
+    short = (t > 0.15) & (t < 0.2)
+    assert 1.0 < np.max(np.abs(w[short])) < 0.9 * 100.0  # a 0.05 rad move: no cruise
+    # Newton on the motion, away from the kinks between phases
+    newton = m.J * np.gradient(w, 1 / fs) + m.B * w
+    jump = np.abs(np.diff(T)) > 0.05 * np.abs(T).max()  # the steps between phases
+    near = np.convolve(np.r_[jump, False].astype(float), np.ones(7), mode="same") > 0
+    smooth = ~near
+    assert 0.9 < smooth.mean() < 1.0
+    np.testing.assert_allclose(newton[smooth], T[smooth], atol=2e-4 * np.abs(T).max())
+    # on the torque-speed line: T = +-ke (Vdc -+ 2 ke |w|) / R while accelerating / braking
+    line = m.ke * (d.Vdc - 2 * m.ke * np.abs(w)) / m.R
+    brake = m.ke * (d.Vdc + 2 * m.ke * np.abs(w)) / m.R
+    on_limit = np.isclose(np.abs(T), line, rtol=1e-3) | np.isclose(np.abs(T), brake, rtol=1e-3)
+    moving = np.abs(T) > 0.01
+    assert np.mean(on_limit[moving & smooth]) > 0.99
+    # the current's lag: same area, smoother edges, lower f2
+    _, _, T_lag = time_optimal_motion(tr, m, d, w_max=100.0, fs=fs, current_lag=True)
+    assert np.sum(T_lag) == pytest.approx(np.sum(T), rel=1e-6, abs=1e-9)
+    f2 = [obj.torque_distortion(x.reshape(-1, 10).mean(axis=1), 1e4) for x in (T, T_lag)]
+    assert f2[1] < f2[0]
+
+
+def test_time_optimal_motion_refuses_what_it_cannot_do():
+    from bldc_course import DrivePars, MotorPars
+    from bldc_course.trajectory import time_optimal_motion
+
+    m, d = MotorPars(), DrivePars()
+    tr = random_trajectory()
+    with pytest.raises(ValueError, match="w_max"):
+        time_optimal_motion(tr, m, d, w_max=200.0)
+    with pytest.raises(ValueError, match="duty_max"):
+        time_optimal_motion(tr, m, d, w_max=100.0, duty_max=1.5)
+    crowded = Trajectory(duration=0.1, times=(0.0, 0.01, 0.02), targets=(0.0, 3.0, 0.0))
+    with pytest.raises(ValueError, match="does not end"):
+        time_optimal_motion(crowded, m, d, w_max=100.0)
