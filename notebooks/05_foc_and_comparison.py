@@ -332,16 +332,30 @@ print(
 
 # %% [markdown]
 # A fair comparison at **comparable tracking**: for a tracking requirement `f1 <= x`, the
-# best f2 each front offers. Over the range of `x` that both fronts of a motor cover:
-
+# best f2 each front offers (`best_f2`). The requirements both fronts can meet start at
+# `x0`, the larger of the two best f1, and run up to the slowest point of either front
+# (beyond it neither improves). Two fronts need not overlap in f1 for this: when one
+# lies wholly at lower f1, every requirement it meets is met by its whole front. Two
+# views: the *tight* requirements, within `TIGHT` = 0.2 % of `x0` (the fast ends, which
+# every run finds, see the seed study below), and all of them.
 
 # %%
-def attainment(Fa, Fb, n=200):
-    """Grid of x over the common f1 range, and the best f2 of each front at each x."""
+TIGHT = 0.002  # tight tracking: requirements within 0.2 % of x0 (-)
+
+
+def attainment(Fa, Fb, band=None, n=200):
+    """Grid of requirements x (rad s) from x0 = the larger best f1 to x0 (1 + band), or to
+    the slowest point of either front, and the best f2 of each front at each x."""
     lo = max(Fa[:, 0].min(), Fb[:, 0].min())
-    hi = min(Fa[:, 0].max(), Fb[:, 0].max())
+    hi = lo * (1 + band) if band else max(Fa[:, 0].max(), Fb[:, 0].max())
     xs = np.linspace(lo, hi, n) if hi > lo else np.array([lo])
     return xs, np.array([best_f2(Fa, x) for x in xs]), np.array([best_f2(Fb, x) for x in xs])
+
+
+def foc_lower(F_six, F_foc, band=None):
+    """Share (-) of the requirements where FOC's best f2 is below six-step's."""
+    _xs, g_six, g_foc = attainment(F_six, F_foc, band)
+    return float(np.mean(g_foc < g_six))
 
 
 att = {}
@@ -349,12 +363,15 @@ for motor_name, a, b in (
     ("paper's motor", "six-step", "FOC"),
     ("sinusoidal EMF", "six-step, sine EMF", "FOC, sine EMF"),
 ):
-    xs, g_six, g_foc = attainment(runs[a].F, runs[b].F)
-    lower = np.mean(g_foc < g_six)
-    att[motor_name] = (xs, g_six, g_foc, lower)
+    Fa, Fb = runs[a].F, runs[b].F
+    overlap = min(Fa[:, 0].max(), Fb[:, 0].max()) > max(Fa[:, 0].min(), Fb[:, 0].min())
+    att[motor_name] = (foc_lower(Fa, Fb, TIGHT), foc_lower(Fa, Fb))
     print(
-        f"{motor_name}: common f1 range {xs[0]:.5f} .. {xs[-1]:.5f} rad s; FOC's best f2 is "
-        f"lower on {100 * lower:.0f} % of it, by {np.mean(g_six - g_foc):+.3f} on average"
+        f"{motor_name}: f1 six-step {Fa[:, 0].min():.5f} .. {Fa[:, 0].max():.5f}, FOC "
+        f"{Fb[:, 0].min():.5f} .. {Fb[:, 0].max():.5f} rad s (the fronts "
+        f"{'overlap' if overlap else 'do not overlap'}); FOC's best f2 is lower on "
+        f"{100 * att[motor_name][0]:.0f} % of the tight requirements and on "
+        f"{100 * att[motor_name][1]:.0f} % of all"
     )
 
 # %% [markdown]
@@ -367,7 +384,11 @@ for motor_name, a, b in (
 # demanded torque is constant (friction plus a load), and everything else is ripple. At
 # no load the current is nearly zero and so is most ripple that scales with it; a
 # constant load torque (`load_torque` of `simulate`) of 10 and 20 mN m makes the drives
-# carry a current. 10 µs bins, so that the PWM shows.
+# carry a current. At 20 mN m the paper's motor meets its drive's limits at 100 rad/s:
+# six-step's duty reaches 1, and FOC's voltage the SVPWM limit `Vdc/sqrt(3)` (its
+# trapezoidal EMF's fundamental, `1.216 ke omega`, takes most of it), so both cruise a
+# little below `w_max` (the table's mean speeds) and their ripple is that of a drive at
+# its limit. 10 µs bins, so that the PWM shows.
 
 # %%
 cruise = (0.41, 0.44)
@@ -395,12 +416,15 @@ for k in order:
 rows = [
     "| drive | "
     + " | ".join(f"ripple RMS at {1e3 * v:g} mN m (mN m)" for v in LOADS)
-    + " | crest factor at no load (-) |",
-    "|---" * (len(LOADS) + 2) + "|",
+    + " | crest factor at no load (-) | mean speed at "
+    + ", ".join(f"{1e3 * v:g}" for v in LOADS)
+    + " mN m (rad/s) |",
+    "|---" * (len(LOADS) + 3) + "|",
 ]
 for k in order:
     vals = " | ".join(f"{1e3 * ripple[k, v][1]:.3f}" for v in LOADS)
-    rows.append(f"| {names[k]} | {vals} | {ripple[k, 0.0][2]:.1f} |")
+    speeds = ", ".join(f"{ripple[k, v][0]:.1f}" for v in LOADS)
+    rows.append(f"| {names[k]} | {vals} | {ripple[k, 0.0][2]:.1f} | {speeds} |")
 display(Markdown("\n".join(rows)))
 
 # %%
@@ -423,6 +447,9 @@ for TL_c in LOADS[1:]:
     assert rms_c["FOC, sine EMF"] == min(rms_c.values())
     assert rms_c["FOC, sine EMF"] < 0.6 * min(rms_c["six-step"], rms_c["FOC"])
 assert ripple["FOC", 0.0][2] < 4 < ripple["six-step", 0.0][2]
+# At 10 mN m every drive cruises at w_max; at 20 mN m the paper's motor falls short of it.
+assert all(ripple[k, 0.01][0] > 0.995 * W_MAX for k in order)
+assert ripple["FOC", 0.02][0] < 0.99 * W_MAX and ripple["six-step", 0.02][0] < 0.999 * W_MAX
 
 # %% [markdown]
 # At equal gains (not equal tracking) the comparison is also free of the search: a sweep
@@ -498,7 +525,7 @@ met_six = np.array(
 )
 sp6, spf = spread(F6), spread(Ff)
 d_f1 = Ff[:, 0].min() / F6[:, 0].min() - 1  # relative difference of the best f1
-att_paper = att["paper's motor"][3]  # share of the common f1 range where FOC's f2 is lower
+att_tight, att_all = att["paper's motor"]  # shares of the requirements where FOC is lower
 
 
 def verdict(ok, yes="confirmed", no="refuted"):
@@ -522,13 +549,13 @@ ratio_matched = r10["FOC, sine EMF"] / r10["six-step"]  # each on the motor it i
 claims = [
     (
         "FOC has lower torque distortion (f2) than trapezoidal",
-        f"min f2: six-step {F6[:, 1].min():.3f}, FOC {Ff[:, 1].min():.3f}; at comparable f1 FOC "
-        f"is lower on {100 * att_paper:.0f} % of the "
-        "common range",
+        f"min f2: six-step {F6[:, 1].min():.3f}, FOC {Ff[:, 1].min():.3f}; at a tracking "
+        f"requirement both meet FOC is lower on {100 * att_tight:.0f} % of the tight ones "
+        f"(within {100 * TIGHT:g} % of the floor both reach) and {100 * att_all:.0f} % of all",
         verdict(Ff[:, 1].min() < F6[:, 1].min(), "confirmed", "refuted over the whole front")
         + "; "
-        + verdict(att_paper > 0.5, "confirmed", "refuted")
-        + " at comparable tracking",
+        + verdict(att_tight > 0.5, "confirmed", "refuted")
+        + " at tight tracking",
     ),
     (
         "(the same, on the ripple itself: cruising at 100 rad/s under 10 mN m)",
@@ -617,8 +644,11 @@ display(Markdown("\n".join(rows)))
 #    to seed on one model. Earlier versions of this course's model, which moved f2 by
 #    about 0.1 % at fixed gains, already gave FOC's lowest f2 as 2.96 in one run and 1.96
 #    in the next, with six-step's (2.74) between them. What holds in every run is the
-#    comparison at comparable tracking (the f1 range both fronts cover) and at equal
-#    gains (the sweep above): there FOC's f2 is lower. Six-step's low-f2 end is made of
+#    comparison at *tight* tracking (requirements within 0.2 % of the best f1 both
+#    reach, the fast ends every run finds) and at equal gains (the sweep above): there
+#    FOC's f2 is lower. Over all the requirements both fronts meet it is not: that share
+#    changes with the seed as much as the lowest f2 does (the seed study). Six-step's
+#    low-f2 end is made of
 #    slow, ringing solutions that raise the *demanded* energy below 50 Hz (lecture 4),
 #    not of smoother ones. On the ripple itself
 #    (cruising under load) the answer depends on the motor: on the paper's trapezoidal-EMF
@@ -638,7 +668,7 @@ display(Markdown("\n".join(rows)))
 #    falls by more than a quarter for an IAE cost below 1 %, in the spirit of the
 #    paper's remark that balanced solutions are "more readily attainable".
 # 4. **Zero steady-state error of the chosen FOC solutions.** *Confirmed*: integral
-#    action and a well-damped loop end every hold within a micro-radian.
+#    action and a well-damped loop end the final hold within a micro-radian.
 # 5. **Fig. 11: FOC ripple higher, more irregular and persistent.** Here the paper
 #    contradicts its own first claim. On the paper's motor FOC's ripple is not clearly
 #    higher in RMS, but it is *persistent*: a 6th-harmonic oscillation at every speed,
@@ -656,7 +686,7 @@ display(Markdown("\n".join(rows)))
 # converged). Which front reaches the lower f2, and which is broader, are left to the
 # table: they change between NSGA-II runs (point 1).
 if not QUICK:
-    assert att_paper > 0.5  # FOC is lower at comparable tracking
+    assert att_tight > 0.5  # FOC is lower at tight tracking (the seed study: in every run)
     assert abs(Ff[:, 0].min() / F6[:, 0].min() - 1) < 0.01  # position control: a tie
     assert max(Ff[:, 0].min(), F6[:, 0].min()) <= 1.05 * iae_floor  # near the floor
     assert met_six[2, 1] > met_six[0, 1]  # the six-step min-f2 solution rings
@@ -668,22 +698,25 @@ if not QUICK:
 for key in order:
     assert runs[key].F[:, 0].min() >= 0.99 * iae_floor, key
 assert np.all(res_foc.objectives["final_error"] < 1e-4)
+if not QUICK:  # the converged run's: within a micro-radian, as point 4 says
+    assert np.all(res_foc.objectives["final_error"] < 1e-6)
 
 # %% [markdown]
 # ### How much of a front is the seed?
 #
 # Points 1 and 3 say that one run of the paper's size cannot decide the front-shape
 # claims. The evidence: the same search, the same model, five more seeds of the random
-# generator. Each row is one complete NSGA-II run of 10 x 30 (about a second).
+# generator. Each row is one complete NSGA-II run of 10 x 30 (about half a second).
 
 # %%
 SEEDS = (1, 2) if QUICK else (1, 2, 3, 4, 5)
-seed_rows = {}
+seed_rows, seed_fronts = {}, {}
 for key, name, scheme in (("six-step", "six-step", "six-step"), ("FOC", "foc", "foc")):
     Fs = [runs[key].F]
     for sd in SEEDS:
         r, _ = tuned(f"{name}-seed{sd}", scheme, pop_size=POP, n_gen=N_GEN, seed=sd)
         Fs.append(r.F)
+    seed_fronts[key] = Fs
     seed_rows[key] = np.array(
         [(F[:, 0].min(), F[:, 1].min(), 100 * spread(F)[0], spread(F)[1]) for F in Fs]
     )
@@ -696,8 +729,27 @@ for key, tab in seed_rows.items():
 display(Markdown("\n".join(lines)))
 
 # %% [markdown]
+# The two schemes of each seed side by side: the share of tracking requirements where
+# FOC's best f2 is lower, for requirements up to 0.2, 0.5, 1 and 2 % above the best f1
+# both reach, and over all of them.
+
+# %%
+BANDS = (0.002, 0.005, 0.01, 0.02, None)
+seed_lower = np.array(
+    [[foc_lower(F6s, Ffs, b) for b in BANDS]
+     for F6s, Ffs in zip(seed_fronts["six-step"], seed_fronts["FOC"], strict=True)]
+)  # fmt: skip
+head = " | ".join(f"up to {100 * b:g} %" for b in BANDS[:-1])
+lines = [f"| seed | {head} | all |", "|---" * (len(BANDS) + 1) + "|"]
+for sd, row in zip((SEED,) + SEEDS, seed_lower, strict=True):
+    lines.append(f"| {sd} | " + " | ".join(f"{100 * v:.0f} %" for v in row) + " |")
+display(Markdown("\n".join(lines)))
+
+# %% [markdown]
 # The best f1 of a scheme is the same in every run to a few parts in 10^4: the search
-# finds the speed-limited floor every time. The low-f2 end is not: whether a run reaches
+# finds the speed-limited floor every time, and there, at tight tracking, FOC's f2 is
+# the lower in every run; further from the floor the share swings from seed to seed.
+# The low-f2 end is not reproducible: whether a run reaches
 # the slow, low-`kp` solutions decides its lowest f2 and its breadth, and that changes
 # from seed to seed by more than the difference between the schemes in any one run. To
 # test the paper's front-shape claims one would compare distributions over seeds, or
@@ -713,6 +765,10 @@ for key, tab in seed_rows.items():
         assert np.ptp(tab[:, 0]) < 1e-3 * tab[:, 0].min(), key
         gap = abs(seed_rows["six-step"][0, 1] - seed_rows["FOC"][0, 1])
         assert np.ptp(tab[:, 1]) > gap, key
+# At tight tracking FOC is lower in every run; over all requirements not in every run.
+if not QUICK:
+    assert np.all(seed_lower[:, 0] > 0.5)
+    assert np.any(seed_lower[:, -1] < 0.5)
 
 # %% [markdown]
 # ## 8. Robustness of the chosen solutions
@@ -840,9 +896,9 @@ panel
 #   dominated by the motion's pulses, hardly shows either. "Better position control"
 #   cannot be decided: the speed limit sets f1, and the schemes differ by less than 1 %,
 #   with a sign that follows the speed PI. Which front is broader, and which reaches the
-#   lower f2, changes from one NSGA-II run of the paper's size to the next; at comparable
-#   tracking FOC's f2 is the lower. FOC's chosen solutions do end with zero steady-state
-#   error.
+#   lower f2, changes from one NSGA-II run of the paper's size to the next; at tight
+#   tracking (near the f1 floor) FOC's f2 is the lower in every run. FOC's chosen
+#   solutions do end with zero steady-state error.
 # * The gains near the f1 floor are robust in f1 to +-20 % parameter errors and reject
 #   a load step; a badly damped end of a front (six-step's min-f2 solution in some runs)
 #   is neither. f2 is the fragile objective.
