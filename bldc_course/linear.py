@@ -796,7 +796,8 @@ class TimeConstants:
         Returns
         -------
         numpy.ndarray
-            The two poles (1/s), complex for the default motor (``tau_em < 4 tau_e``).
+            The two poles (1/s): complex where ``tau_em < 4 tau_e`` (six-step on the
+            default motor), real otherwise (FOC on it: -4369 and -1719 1/s).
         """
         return np.roots(self.char_poly(scheme))
 

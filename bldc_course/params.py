@@ -220,9 +220,9 @@ class DrivePars:
 #:   within 0.01 %, torque ripple within 0.3 %;
 #: * FOC, both fidelities, 50 us: the back-EMF is frozen once per window of at most
 #:   dt_max; speed within 0.02 %, loaded peak current and ripple within 0.2 %, closed-loop
-#:   f1 and f2 within 0.13 %.  The largest difference is at no load, 12 V: about 1.5 mA
-#:   of peak current both ways, which is 0.5 % of the switching peak current but 7 % of
-#:   the tiny ripple-free current of the averaged model.
+#:   f1 and f2 within 0.13 %.  The largest difference is at no load, 12 V: 0.35 mA of
+#:   the switching model's 70 mA peak current (0.5 %), and 1.4 mA of the averaged model's
+#:   tiny ripple-free 21 mA (7 %).
 #:
 #: Always capped at the electrical time constant Ls/R.
 DT_MAX_DEFAULT = {

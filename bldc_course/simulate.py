@@ -102,8 +102,8 @@ class Result:
         ``e_x + v_n``.
     theta_ref, omega_ref, command, id, iq, iq_ref : numpy.ndarray
         Position reference (rad), speed reference (rad/s), the controller's output (duty
-        (-) for six-step, q voltage (V) or current (A) for FOC), d and q currents (A),
-        q-current reference (A).
+        (-) for six-step, q voltage (V) for FOC), d and q currents (A), q-current
+        reference (A).
     sector : numpy.ndarray
         Hall sector 0..5 (-).
     energy : dict
@@ -260,7 +260,8 @@ def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0
     P[K.P_DTOUT] = drive.T_pwm if dt_out is None else dt_out
     P[K.P_W0] = omega0
     P[K.P_TH0] = theta0
-    # divergence guards: 200x the locked-rotor current, 100x the no-load speed
+    # divergence guards: the sum |ia| + |ib| + |ic| at 600x the locked-rotor current
+    # Vdc / (2 R) (300x per phase with two conducting), the speed at 100x the no-load speed
     P[K.P_DIVERGE_I] = 200.0 * drive.Vdc / (2.0 * motor.R) * 3.0
     P[K.P_DIVERGE_W] = 100.0 * drive.Vdc / (2.0 * motor.ke)
     P[K.P_NDIV] = 1.0
@@ -575,10 +576,11 @@ _DESIGN_CACHE: dict = {}
 def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
     """The package's default gains for a scheme.
 
-    ``speed`` and ``current`` come from ``defaults.json`` (written by lecture 3 after
-    refining the speed PI on the nonlinear simulation) when it holds this scheme for the
-    default motor and drive, else from the linear design of :mod:`bldc_course.linear`.
-    ``position`` is a moderate PID that tracks the default trajectory.
+    ``speed`` comes from ``defaults.json`` (written by lecture 3 after refining the speed
+    PI on the nonlinear simulation) when it holds this scheme for the default motor and
+    drive, else from the linear design of :mod:`bldc_course.linear`; ``current`` (FOC's
+    current PIs) always from the linear design. ``position`` is a moderate PID that
+    tracks the default trajectory (``defaults.json`` may hold one too).
 
     Returns
     -------

@@ -475,11 +475,11 @@ class SpeedLoopModel:
         scenario : SpeedScenario
             Reference and load steps.
         reference_lead : int
-            Samples by which the reference is read ahead (-).  The simulation kernel's
-            controller pairs the measurement at the start of period ``k`` with the
-            reference of period ``k + 1`` (the period its command is applied in), so 1
+            Samples by which the reference is read ahead (-). The simulation kernel's
+            controller samples the plant and the reference at the same instant ``k T``
+            (``e[k] = r[k] - y[k]``, the command applied one period later), so 0
             (default) reproduces :func:`~bldc_course.simulate.simulate_speed`'s timing;
-            0 is the textbook ``e[k] = r[k] - y[k]``.
+            1 pairs each measurement with the next period's reference.
 
         Returns
         -------
