@@ -470,8 +470,11 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
         for j in range(3):
             cmd_next[j] = cmd[j]
     # closed loop: nothing has been computed before the first sample, the command of
-    # period 0 is zero
+    # period 0 is zero; the reference is the one the run starts on (each later sample
+    # shows the reference of the last control instant before it)
     _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
+    if nper > 0:
+        out[CH_REF, 0] = ref[0]
     # acceleration predictor (rad/s^2) for the freeze of the next interval and the Hall
     # time: from the state at t = 0, then from the end of each interval
     TLk = TL[0] if nper > 0 else 0.0

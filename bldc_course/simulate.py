@@ -103,7 +103,9 @@ class Result:
     theta_ref, omega_ref, command, id, iq, iq_ref : numpy.ndarray
         Position reference (rad), speed reference (rad/s), the controller's output (duty
         (-) for six-step, q voltage (V) for FOC), d and q currents (A), q-current
-        reference (A).
+        reference (A). Each sample shows what the controller saw and computed at its
+        last sampling instant before it (the one-sample delay); the first sample shows
+        the reference the run starts on, and zero commands.
     sector : numpy.ndarray
         Hall sector 0..5 (-).
     energy : dict

@@ -117,6 +117,27 @@ def test_energy_balance_closes(duty, TL):
         assert e["load"] * np.sign(TL) * np.sign(duty) > 0
 
 
+@pytest.mark.parametrize("duty, TL", [(0.6, 0.02), (0.15, 0.0)])
+def test_each_energy_term_is_what_the_series_say(duty, TL):
+    """Each term on its own, against the sampled series (1 us samples): copper R int
+    sum i^2, friction B int w^2, load TL int w, kinetic and magnetic from the end
+    states. The balance alone (0.1 %) cannot see the magnetic term (1e-4 of dc) or
+    friction in some cases; these can."""
+    from scipy.integrate import trapezoid
+
+    m = MotorPars()
+    r = run_open_loop("six-step", duty=duty, duration=0.05, dt_out=1e-6, load_torque=TL)
+    e, t = r.energy, r.t
+    i2 = r.ia**2 + r.ib**2 + r.ic**2
+    assert e["copper"] == pytest.approx(m.R * trapezoid(i2, t), rel=3e-3)
+    assert e["friction"] == pytest.approx(m.B * trapezoid(r.omega**2, t), rel=2e-3)
+    assert e["load"] == pytest.approx(TL * trapezoid(r.omega, t), rel=1e-6, abs=1e-15)
+    assert e["kinetic"] == pytest.approx(0.5 * m.J * (r.omega[-1] ** 2 - r.omega[0] ** 2), rel=1e-9)
+    assert e["magnetic"] == pytest.approx(0.5 * m.Ls * (i2[-1] - i2[0]), rel=1e-9, abs=1e-15)
+    if TL:
+        assert e["magnetic"] > 1e-5  # a current flows at the end: the check has teeth
+
+
 def test_energy_balance_foc_and_sinusoidal():
     m = MotorPars(emf_shape="sinusoidal")
     r = run_open_loop("foc", v_dq=(0.0, 4.0), duration=0.2, motor=m, load_torque=0.01)
