@@ -45,6 +45,28 @@ def test_pi_equals_the_backward_form_of_the_linear_design():
     np.testing.assert_allclose(u, 2.0 * e + 300.0 * Ts * np.cumsum(e), rtol=1e-12)
 
 
+def test_kernels_pi_step_equals_the_law_by_hand():
+    """The compiled pi_step (the kernel's speed and current PIs), unsaturated and
+    saturated, against the law by hand and against pi_reference sample by sample."""
+    rng = np.random.default_rng(2)
+    r = np.repeat(rng.uniform(-1, 1, 30), 10)
+    y = np.cumsum(rng.normal(0, 0.02, r.size))
+    kp, ki = 0.7, 400.0
+    for umax in (1e9, 0.5):  # linear, and saturating part of the time
+        I, u = 0.0, []
+        for k in range(r.size):
+            uk, I = ctl.pi_step(I, r[k], y[k], kp, ki, Ts, umax)
+            u.append(uk)
+        u = np.array(u)
+        np.testing.assert_allclose(u, ctl.pi_reference(r, y, kp, ki, Ts, umax), rtol=1e-12)
+    e0, e1 = r[0] - y[0], r[1] - y[1]
+    u0, I0 = ctl.pi_step(0.0, r[0], y[0], kp, ki, Ts, 1e9)
+    assert u0 == pytest.approx(kp * e0 + ki * Ts * e0) and I0 == pytest.approx(ki * Ts * e0)
+    u1, _ = ctl.pi_step(I0, r[1], y[1], kp, ki, Ts, 1e9)
+    assert u1 == pytest.approx(kp * e1 + ki * Ts * (e0 + e1))  # backward: e[k] counts at k
+    assert np.mean(np.abs(u) >= 0.5 - 1e-12) > 0.1  # the saturated case did saturate
+
+
 def test_no_derivative_kick_on_a_setpoint_step():
     r = np.r_[np.zeros(10), np.ones(10)]
     y = np.zeros(20)
@@ -55,29 +77,43 @@ def test_no_derivative_kick_on_a_setpoint_step():
 
 
 def test_anti_windup_bounds_the_integrator_and_recovers_faster():
-    """A plant that saturates: integrator with clamping stays bounded and unwinds sooner."""
+    """The kernel's compiled PI and PID on a plant that saturates (an integrator, output
+    limit 0.2): with their clamping the integrator stays bounded and the overshoot is
+    less than half of that of the same law without it (the limit applied outside, after
+    an unclamped controller)."""
 
-    def closed(clamp):
+    def closed(step):
         y, I, out = 0.0, 0.0, []
         for _ in range(4000):
-            r = 1.0
-            e = r - y
-            I_try = I + 50.0 * Ts * e
-            v = 1.0 * e + I_try
-            if clamp and ((v > 0.2 and e > 0) or (v < -0.2 and e < 0)):
-                I_try = I
-            I = I_try
-            u = min(max(1.0 * e + I, -0.2), 0.2)
+            u, I = step(I, 1.0, y)
             y += Ts * 20.0 * u
             out.append((y, I))
         return np.array(out)
 
-    a, b = closed(True), closed(False)
-    assert np.abs(a[:, 1]).max() < 0.25 < np.abs(b[:, 1]).max()
-    over_a = a[:, 0].max() - 1.0
-    over_b = b[:, 0].max() - 1.0
-    assert over_a < 0.5 * over_b
-    # and the kernel's pid_step clamps the same way
+    def pid(umax):
+        def step(I, r, y):
+            u, I, _ = ctl.pid_step(I, 0.0, y, r, y, 1.0, 50.0, 0.0, 0.0, Ts, umax)
+            return u, I
+
+        return step
+
+    def windup(step):
+        def outside(I, r, y):
+            u, I = step(I, r, y)
+            return min(max(u, -0.2), 0.2), I
+
+        return outside
+
+    cases = {
+        "pi_step": (lambda I, r, y: ctl.pi_step(I, r, y, 1.0, 50.0, Ts, 0.2),
+                    windup(lambda I, r, y: ctl.pi_step(I, r, y, 1.0, 50.0, Ts, 1e9))),
+        "pid_step": (pid(0.2), windup(pid(1e9))),
+    }  # fmt: skip
+    for name, (clamped, unclamped) in cases.items():
+        a, b = closed(clamped), closed(unclamped)
+        assert np.abs(a[:, 1]).max() < 0.25 < np.abs(b[:, 1]).max(), name
+        assert a[:, 0].max() - 1.0 < 0.5 * (b[:, 0].max() - 1.0), name
+    # saturated from the first step, the PID's integrator does not move at all
     I = 0.0
     for _ in range(1000):
         _, I, _ = ctl.pid_step(I, 0.0, 0.0, 10.0, 0.0, 1.0, 100.0, 0.0, 0.0, Ts, 0.5)
@@ -109,12 +145,15 @@ def defaults():
 def test_default_gains_settle_on_the_default_trajectory(defaults, scheme):
     r = defaults[scheme]
     assert not r.objectives["failed"]
-    assert r.objectives["final_error"] < 2e-3  # rad, after the 0.2 s final hold
-    # every hold is reached within 0.06 s of its move (speed-limited at 100 rad/s)
+    assert r.objectives["final_error"] < 1e-3  # rad, after the 0.2 s final hold
+    # every move (the rotor starts on the first target) is within 12 mrad of its hold
+    # from 0.06 s after it on (speed-limited at 100 rad/s, moves of up to 6 rad): 3-10
+    # mrad here, the position integrator taking the rest away during the hold
     err = np.abs(r.theta_ref - r.theta_m)
-    for t0 in (0.0, 0.1, 0.2, 0.3, 0.4):
-        k = (r.t > t0 + 0.08) & (r.t < t0 + 0.1)
-        assert err[k].max() < 0.02
+    assert np.all(err[r.t < 0.1] == 0.0)
+    for t0 in (0.1, 0.2, 0.3, 0.4):
+        k = (r.t > t0 + 0.06) & (r.t < t0 + 0.1)
+        assert err[k].max() < 0.012
 
 
 @pytest.mark.parametrize("scheme", ["six-step", "foc"])
@@ -138,9 +177,34 @@ def test_unstable_gains_take_the_penalty_path(scheme):
     assert all(np.isfinite(o[k]).all() for k in ("iae", "thd", "final_error"))
     # a negative gain runs away from the reference: dominated by the stable one
     assert o["iae"][1] > o["iae"][0] and o["final_error"][1] > 0.1
+    # positive feedback in the speed loop: the limits keep it bounded (a limit cycle), so
+    # it is not "failed" but dominated by far; divergence is the next test's
     bad = simulate(scheme, position_gains=[300.0, 1000.0, 0.0], speed_gains=[-0.5, -100.0])
-    assert bad.objectives["failed"] or bad.objectives["iae"] > 10 * o["iae"][0]
+    assert bad.objectives["iae"] > 10 * o["iae"][0]
     assert np.isfinite(bad.objectives["iae"]) and bad.objectives["iae"] <= PENALTY_IAE
+
+
+@pytest.mark.parametrize("scheme", ["six-step", "foc"])
+def test_a_diverging_run_is_aborted_flagged_and_penalised(scheme):
+    """The saturated cascade keeps unstable gains bounded (above), so divergence is
+    forced: a load torque of -50 N m drives the rotor far past any speed the drive can
+    reach. The kernel's guard (100x the no-load speed) aborts the run; the candidate is
+    flagged, gets both penalties, and every series stays finite, holding its last
+    sample; without the load the same gains are fine."""
+    from bldc_course.objectives import PENALTY_IAE, PENALTY_THD
+
+    g = np.array([[300.0, 1000.0, 0.0]])
+    ok = simulate(scheme, g[0], duration=0.2)
+    r = simulate(scheme, g, duration=0.2, load_torque=-50.0)
+    assert bool(r.stats["failed"][0]) and bool(r.objectives["failed"][0])
+    assert r.objectives["iae"][0] == PENALTY_IAE and r.objectives["thd"][0] == PENALTY_THD
+    assert r.objectives["final_error"][0] == PENALTY_IAE
+    for name in ("omega", "theta_m", "ia", "torque", "torque_mean", "command"):
+        x = getattr(r, name)[0]
+        assert np.all(np.isfinite(x)), name
+        assert x[-1] == x[-2] == x[-50], name  # held after the abort
+    assert np.max(np.abs(r.omega)) > 50 * 127.6  # it did run away before the abort
+    assert not ok.objectives["failed"] and ok.objectives["iae"] < 1.0
 
 
 def test_same_seed_same_objectives_to_the_bit():

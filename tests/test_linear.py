@@ -354,9 +354,18 @@ def test_position_crossover_at_speed_bandwidth_loses_the_margin(scheme, speed_pi
 
 
 def test_position_derivative_bound_uses_speed_loop_peak(bounds):
-    # kd D P at low frequency is kd: the bound can never exceed the ratio
-    for b in bounds.values():
-        assert 0.0 < b.kd[1] <= b.ratio + 1e-9
+    """At kd = kd_max the derivative's part of the loop, |kd D(z) P(z)|, peaks at exactly
+    `ratio` over frequency (python-control's frequency response on a dense grid). Where
+    the speed loop peaks above its DC gain (FOC here) kd_max is below `ratio`: a bound
+    of `ratio` alone, or one scaled wrong, fails."""
+
+    for s, b in bounds.items():
+        _S, P, _Tw = lin._position_plant(M, D, b.speed_pi)
+        _c, Cd = lin._pid_parts(0.0, 0.0, 1.0, b.Tf, D.T_pwm)
+        w = np.logspace(-1, math.log10(math.pi / D.T_pwm) - 1e-6, 6000)
+        mag = np.abs(np.asarray(ct.frequency_response(Cd * P, w).complex).ravel())
+        assert b.kd[1] * mag.max() == pytest.approx(b.ratio, rel=1e-3), s
+    assert bounds["foc"].kd[1] < 0.95 * bounds["foc"].ratio
 
 
 # ------------------------------------------------------------------------------------

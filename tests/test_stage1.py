@@ -142,10 +142,13 @@ def test_linear_step_and_response_agree(models):
 
 # --- refinement ----------------------------------------------------------------------
 @pytest.mark.parametrize("scheme", ["six-step", "foc"])
-def test_refinement_improves_or_keeps_the_objective(models, scheme):
+def test_refinement_improves_the_objective(models, scheme):
+    """The linear design is not the nonlinear optimum: even a short refinement (3 x 3
+    grid, 8 iterations) lowers J by more than 10 % (16 % six-step, 39 % FOC here); a
+    search that never moves, or moves the wrong way, fails."""
     r = s1.refine_speed_pi(scheme, scenario=SHORT, model=models[scheme], grid_points=3,
                            maxiter=8)  # fmt: skip
-    assert r.J <= r.J_start
+    assert r.J < 0.9 * r.J_start
     np.testing.assert_allclose(r.history[0, :2], r.start)  # the start is evaluated first
     assert r.J_start == pytest.approx(r.history[0, 2])
     assert r.J == pytest.approx(r.history[:, 2].min())
