@@ -287,6 +287,12 @@ def test_speed_pi_meets_phase_margin_on_discrete_loop_with_delay(scheme, speed_p
     m = lin.loop_margins(L)
     assert m["phase_margin_deg"] == pytest.approx(60.0, abs=2.0)
     assert m["gain_margin_db"] > 6.0
+    # the same margins with the PI written out by hand (backward form, u[k] = kp e[k] +
+    # ki Ts sum e[0..k]) and python-control's own stability_margins
+    C = ct.tf([pi.kp + pi.ki * TS, -pi.kp], [1.0, -1.0], TS)
+    gm, pm, *_ = ct.stability_margins(C * Pw, method="frd")
+    assert pm == pytest.approx(m["phase_margin_deg"], abs=0.5)
+    assert 20 * math.log10(gm) == pytest.approx(m["gain_margin_db"], abs=0.2)
     assert pi.closed_loop_bandwidth_hz > pi.crossover_hz
 
 

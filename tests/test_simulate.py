@@ -171,14 +171,16 @@ def test_sum_of_currents_is_zero():
 
 # --- fidelity, refinement, sampling ------------------------------------------------------
 def test_average_and_switching_agree_in_continuous_conduction():
+    """Mean speed within 0.5 % (the issue asks 2 %; they differ by 0.24 % for six-step
+    and 0.02 % for FOC: a 1 % error in either model fails)."""
     kw = dict(duty=0.6, duration=0.3, load_torque=0.02)
     sw = run_open_loop("six-step", inverter="switching", **kw)
     av = run_open_loop("six-step", inverter="average", **kw)
-    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.02)
+    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.005)
     kw = dict(v_dq=(0.0, 5.0), duration=0.2, load_torque=0.02)
     sw = run_open_loop("foc", inverter="switching", **kw)
     av = run_open_loop("foc", inverter="average", **kw)
-    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.02)
+    assert av.stats["speed_mean"] == pytest.approx(sw.stats["speed_mean"], rel=0.005)
 
 
 def test_average_disagrees_at_light_load():
