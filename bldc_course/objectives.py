@@ -447,18 +447,42 @@ def _f2_rows(e_low, e_high, total):
     return out
 
 
-def _closed_loop_f1_f2(dt, r, m, x, sq, fs, k_cut):
-    """f1 (rad s) and f2 (-) per row of a simulation's own samples: :func:`iae` of ``r``
-    and ``m`` over the steps ``dt`` (s) and :func:`torque_distortion` of the bin means
-    ``x`` with ``torque_sq=sq`` at rate ``fs`` (Hz), low band up to bin ``k_cut``, without
-    the argument checks (the simulation calls this on its own samples, the cutoff checked
-    before the run). The same arithmetic, to the bit, in two compiled calls and one FFT
-    (row views of the kernel's output taken as they are: no copies)."""
+def _closed_loop_objectives(dt, r, m, x, sq, fs, k_cut, fail):
+    """The objectives per row of a simulation's own samples, ``(f1, f2, failed, final)``:
+    :func:`iae` of ``r`` and ``m`` (rad) over the steps ``dt`` (s) and
+    :func:`torque_distortion` of the bin means ``x`` with ``torque_sq=sq`` at rate ``fs``
+    (Hz), low band up to bin ``k_cut``, then :func:`safe_objectives` with ``ok = fail <=
+    0`` (the kernel's failure flags), and the final error ``|r - m|`` at the last sample
+    (rad, ``PENALTY_IAE`` where failed). Without the argument checks (the simulation calls
+    this on its own samples, the cutoff checked before the run): the same arithmetic as
+    the public functions, to the bit, in two compiled calls and one FFT (row views of the
+    kernel's output taken as they are: no copies; after the kernel every numpy operation
+    runs with cold caches, so fewer of them is what counts)."""
     n = x.shape[-1]
     f1, s_x2, s_xc2, s_var, bad, xc, any_bad = _closed_loop_sums(dt, r, m, x, sq)
     if any_bad:  # a Python bool: no array operation on the path that never raises
         _refuse_bad_bins(bad, x, sq)
-    return f1, _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var)
+    X = np.fft.rfft(xc, axis=-1)
+    return _closed_loop_finish(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var,
+                               f1, fail, r, m)  # fmt: skip
+
+
+@jit_plain
+def _closed_loop_finish(X, n, fs, k_cut, box, s_x2, s_xc2, s_var, f1, fail, r, m):
+    """f2 per row (:func:`_f2_binned_rows`), :func:`_safe_rows` with ``ok = fail <= 0``,
+    and the final error ``|r[-1] - m[-1]|`` (``PENALTY_IAE`` where failed), in one call."""
+    f2 = _f2_binned_rows(X, n, fs, k_cut, box, s_x2, s_xc2, s_var)
+    k = f1.shape[0]
+    ok = np.empty(k, dtype=np.bool_)
+    for j in range(k):
+        ok[j] = fail[j] <= 0.0
+    F1, F2, failed = _safe_rows(f1, f2, ok)
+    final = np.empty(k)
+    last = m.shape[-1] - 1
+    for j in range(k):
+        jr = j if r.shape[0] > 1 else 0
+        final[j] = PENALTY_IAE if failed[j] else abs(r[jr, last] - m[j, last])
+    return F1, F2, failed, final
 
 
 def _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var):

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import control as ctl
 from . import kernel as K
+from . import objectives as obj
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
 from .plant import SHAPE_CODES
 
@@ -617,6 +618,21 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
     return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
 
 
+def _default_arrays(scheme, motor, drive, dflt):
+    """The default gains ``dflt`` (of :func:`default_gains`) as the arrays :func:`simulate`
+    passes on: position rows (1, 3), speed (2,), current (2,). Checked and made once per
+    (scheme, motor, drive), kept with the design (cleared with it when ``defaults.json``
+    is rewritten); only the kernel and the controller settings read them."""
+    key = ("arrays", scheme, motor, drive)
+    if key not in _DESIGN_CACHE:
+        _DESIGN_CACHE[key] = (
+            _gain_rows("position_gains", dflt["position"], 3),
+            _finite("speed_gains", dflt["speed"]),
+            _finite("current_gains", dflt["current"]),
+        )
+    return _DESIGN_CACHE[key]
+
+
 def default_trajectory(seed: int = 0, duration: float | None = None):
     """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults.
 
@@ -863,8 +879,6 @@ def simulate(
         With ``objectives``: ``iae`` (rad s), ``thd`` (-, f2), ``final_error`` (rad),
         ``failed`` (bool); finite for every candidate (failed ones get the penalties).
     """
-    from . import objectives as obj
-
     motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
     if trajectory is None:
         trajectory = default_trajectory(seed=seed)
@@ -872,11 +886,11 @@ def simulate(
         duration = trajectory.duration
     n_per = _check_duration(duration, drive)
     dflt = default_gains(scheme, motor, drive)
-    pos = _gain_rows("position_gains", dflt["position"] if position_gains is None
-                     else position_gains, 3)  # fmt: skip
+    d_pos, d_spd, d_cur = _default_arrays(scheme, motor, drive, dflt)
+    pos = d_pos if position_gains is None else _gain_rows("position_gains", position_gains, 3)
     single = position_gains is None or np.asarray(position_gains).ndim == 1
-    spd = _finite("speed_gains", dflt["speed"] if speed_gains is None else speed_gains)
-    cur = _finite("current_gains", dflt["current"] if current_gains is None else current_gains)
+    spd = d_spd if speed_gains is None else _finite("speed_gains", speed_gains)
+    cur = d_cur if current_gains is None else _finite("current_gains", current_gains)
     if spd.shape != (2,) or cur.shape != (2,):
         raise ParameterError("speed_gains and current_gains: two gains [kp, ki] each")
     _finite("load_torque", load_torque)
@@ -898,7 +912,9 @@ def simulate(
     ref, TL0 = _sampled(trajectory, n_per, T)
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
                 theta0=float(ref[0]))  # fmt: skip
-    TL = TL0 + float(load_torque)  # a new array: the cached one stays as sampled
+    # a new array when a load is added (the cached one stays as sampled); the kernel only
+    # reads it
+    TL = TL0 if load_torque == 0 else TL0 + float(load_torque)
     cpar = _closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
     out, en, st = run_kernel(P, cpar, pos, TL, ref, n_out)
     settings = {
@@ -914,19 +930,16 @@ def simulate(
     }
     res = make_result(P, out, en, st, n_out, single=single, settings=settings)
     # the objectives from the batch-shaped samples (views of out)
-    th_ref = out[:, K.CH_REF]
-    th = out[:, K.CH_TH]
-    ok = st[:, K.S_FAIL] <= 0.0
-    # obj.iae and obj.torque_distortion without their argument checks (the samples are
-    # this function's own, the cutoff was checked above): the same arithmetic, to the bit
+    # obj.iae, obj.torque_distortion and obj.safe_objectives without their argument checks
+    # (the samples are this function's own, the cutoff was checked above): the same
+    # arithmetic, to the bit. A non-finite end makes the IAE's last trapezoid, and so f1,
+    # non-finite: failed
     with np.errstate(all="ignore"):
-        f1, f2 = obj._closed_loop_f1_f2(
-            _time_axis(n_out, float(P[K.P_DTOUT]))[1], th_ref, th, out[:, K.CH_TEM, 1:],
-            out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
+        f1, f2, failed, final = obj._closed_loop_objectives(
+            _time_axis(n_out, float(P[K.P_DTOUT]))[1], out[:, K.CH_REF], out[:, K.CH_TH],
+            out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
+            st[:, K.S_FAIL],
         )  # fmt: skip
-    f1, f2, failed = obj.safe_objectives(f1, f2, ok)
-    # a non-finite end makes the IAE's last trapezoid, and so f1, non-finite: failed
-    final = np.where(failed, obj.PENALTY_IAE, np.abs(th_ref[:, -1] - th[:, -1]))
     res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
     if single:
         res.objectives = {k: v[0] for k, v in res.objectives.items()}
