@@ -155,9 +155,14 @@ class MotorPars:
 
         Every field is a number or a string, so a shallow copy is the whole copy
         (``dataclasses.asdict`` deep-copies: 20 us a call, 7 % of the Python
-        around a closed-loop simulation).
+        around a closed-loop simulation). Made once per instance (it is frozen) and
+        copied for each caller.
         """
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        d = self.__dict__.get("_as_dict")
+        if d is None:
+            d = {f.name: getattr(self, f.name) for f in fields(self)}
+            object.__setattr__(self, "_as_dict", d)  # not a field: eq, hash, repr ignore it
+        return dict(d)
 
 
 @dataclass(frozen=True)

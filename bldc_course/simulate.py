@@ -271,6 +271,15 @@ def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0
     return P
 
 
+@functools.lru_cache(maxsize=32)
+def _P_cached(motor, drive, cfg, scheme, locked_rotor, omega0, theta0, t_stat, dt_out):
+    """:func:`build_P` for the run functions, kept for the last few settings (frozen
+    dataclasses and floats: a tuning run builds the same vector thousands of times).
+    Shared: only the kernel and :func:`make_result` read it."""
+    return build_P(motor, drive, cfg, scheme, locked_rotor=locked_rotor, omega0=omega0,
+                   theta0=theta0, t_stat=t_stat, dt_out=dt_out)  # fmt: skip
+
+
 @functools.lru_cache(maxsize=16)
 def _sampled_cached(trajectory, n_per, T):
     tk = np.arange(n_per) * T
@@ -285,13 +294,22 @@ def _sampled(trajectory, n_per, T):
 
     Kept for the last few (trajectory, n, T) when ``trajectory`` is a (frozen)
     :class:`~bldc_course.trajectory.Trajectory`: a tuning run simulates the same one
-    thousands of times. The arrays only go to the kernel, which reads them.
+    thousands of times. The arrays only go to the kernel, which reads them. The last
+    call's is found by identity first (hashing the trajectory costs more than the rest).
     """
+    last = _LAST_SAMPLED
+    if last and last[0] is trajectory and last[1] == n_per and last[2] == T:
+        return last[3]
     from .trajectory import Trajectory
 
     if type(trajectory) is Trajectory:  # frozen and compared by value: safe to key on
-        return _sampled_cached(trajectory, n_per, T)
+        out = _sampled_cached(trajectory, n_per, T)
+        _LAST_SAMPLED[:] = [trajectory, n_per, T, out]
+        return out
     return _sampled_cached.__wrapped__(trajectory, n_per, T)
+
+
+_LAST_SAMPLED: list = []  # [trajectory, n_per, T, (ref, TL)] of the last frozen one
 
 
 def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
@@ -618,6 +636,15 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
     return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
 
 
+def _defaults_shared(scheme, motor, drive):
+    """:func:`default_gains` without the copy, for the run functions, which only read it."""
+    d = _DESIGN_CACHE.get((scheme, motor, drive))
+    if d is None:
+        default_gains(scheme, motor, drive)
+        d = _DESIGN_CACHE[(scheme, motor, drive)]
+    return d
+
+
 def _default_arrays(scheme, motor, drive, dflt):
     """The default gains ``dflt`` (of :func:`default_gains`) as the arrays :func:`simulate`
     passes on: position rows (1, 3), speed (2,), current (2,). Checked and made once per
@@ -709,7 +736,15 @@ def _gain_rows(name, gains, n):
 
 
 def _closed_cpar(scheme, mode, spd, cur, loop, drive, Tf_default):
-    """The controller settings vector of the cascade (see ``control.CPAR_NAMES``)."""
+    """The controller settings vector of the cascade (see ``control.CPAR_NAMES``), kept
+    for the last few settings (shared: only the kernel reads it)."""
+    return _closed_cpar_cached(scheme, mode, float(spd[0]), float(spd[1]), float(cur[0]),
+                               float(cur[1]), loop, drive, Tf_default)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=32)
+def _closed_cpar_cached(scheme, mode, w_kp, w_ki, i_kp, i_ki, loop, drive, Tf_default):
+    spd, cur = (w_kp, w_ki), (i_kp, i_ki)
     cpar = np.zeros(ctl.N_CPAR)
     cpar[ctl.C_MODE] = mode
     cpar[ctl.C_ANGLE_COMP] = 1.0 if loop.angle_compensation else 0.0
@@ -885,7 +920,7 @@ def simulate(
     if duration is None:
         duration = trajectory.duration
     n_per = _check_duration(duration, drive)
-    dflt = default_gains(scheme, motor, drive)
+    dflt = _defaults_shared(scheme, motor, drive)
     d_pos, d_spd, d_cur = _default_arrays(scheme, motor, drive, dflt)
     pos = d_pos if position_gains is None else _gain_rows("position_gains", position_gains, 3)
     single = position_gains is None or np.asarray(position_gains).ndim == 1
@@ -910,8 +945,8 @@ def simulate(
             f"cannot be formed: {err}"
         ) from None
     ref, TL0 = _sampled(trajectory, n_per, T)
-    P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out,
-                theta0=float(ref[0]))  # fmt: skip
+    P = _P_cached(motor, drive, cfg, scheme, False, 0.0, float(ref[0]), round(0.5 * n_per) * T,
+                  dt_out)  # fmt: skip
     # a new array when a load is added (the cached one stays as sampled); the kernel only
     # reads it
     TL = TL0 if load_torque == 0 else TL0 + float(load_torque)
