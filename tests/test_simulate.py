@@ -449,3 +449,25 @@ def test_a_single_closed_loop_candidate_reports_its_batch_row():
         for k, v in a.items():
             assert v == b[k][0], k
     np.testing.assert_array_equal(one.theta_m, two.theta_m[0])
+
+
+def test_kept_settings_follow_the_arguments():
+    """simulate() keeps the kernel's settings of recent calls (per value) and the last
+    sampled trajectory (by identity): alternating motors, loops, trajectories and gains
+    gives each call its own result, and the first call's again when it comes back."""
+    from bldc_course.simulate import LoopCfg, default_trajectory, simulate
+    from bldc_course.trajectory import random_trajectory
+
+    m, m2 = MotorPars(), MotorPars().scaled(R=1.2)
+    tr, tr2 = default_trajectory(), random_trajectory(seed=5)
+    calls = [
+        dict(motor=m, trajectory=tr),
+        dict(motor=m2, trajectory=tr),
+        dict(motor=m, trajectory=tr2),
+        dict(motor=m, trajectory=tr, loop=LoopCfg(w_max=80.0)),
+        dict(motor=m, trajectory=tr, speed_gains=[0.004, 0.2]),
+    ]
+    first = [simulate("six-step", duration=0.2, **kw).objectives["iae"] for kw in calls]
+    assert len(set(first)) == len(first)  # every change of argument changes the result
+    again = [simulate("six-step", duration=0.2, **kw).objectives["iae"] for kw in calls[::-1]]
+    assert again[::-1] == first
