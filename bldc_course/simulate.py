@@ -636,23 +636,19 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
     return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
 
 
-def _defaults_shared(scheme, motor, drive):
-    """:func:`default_gains` without the copy, for the run functions, which only read it."""
-    d = _DESIGN_CACHE.get((scheme, motor, drive))
-    if d is None:
-        default_gains(scheme, motor, drive)
-        d = _DESIGN_CACHE[(scheme, motor, drive)]
-    return d
-
-
-def _default_arrays(scheme, motor, drive, dflt):
-    """The default gains ``dflt`` (of :func:`default_gains`) as the arrays :func:`simulate`
-    passes on: position rows (1, 3), speed (2,), current (2,). Checked and made once per
-    (scheme, motor, drive), kept with the design (cleared with it when ``defaults.json``
-    is rewritten); only the kernel and the controller settings read them."""
+def _design_defaults(scheme, motor, drive):
+    """:func:`default_gains` for :func:`simulate`, which only reads it: ``(dflt, pos, spd,
+    cur)``, the dict without its defensive copy and its gains as the arrays simulate
+    passes on (position rows (1, 3), speed (2,), current (2,)). Checked and made once per
+    (scheme, motor, drive) and kept with the design (cleared with it when
+    ``defaults.json`` is rewritten); only the kernel and the controller settings read the
+    arrays."""
     key = ("arrays", scheme, motor, drive)
     if key not in _DESIGN_CACHE:
+        default_gains(scheme, motor, drive)  # fills the design's entry
+        dflt = _DESIGN_CACHE[(scheme, motor, drive)]
         _DESIGN_CACHE[key] = (
+            dflt,
             _gain_rows("position_gains", dflt["position"], 3),
             _finite("speed_gains", dflt["speed"]),
             _finite("current_gains", dflt["current"]),
@@ -920,8 +916,7 @@ def simulate(
     if duration is None:
         duration = trajectory.duration
     n_per = _check_duration(duration, drive)
-    dflt = _defaults_shared(scheme, motor, drive)
-    d_pos, d_spd, d_cur = _default_arrays(scheme, motor, drive, dflt)
+    dflt, d_pos, d_spd, d_cur = _design_defaults(scheme, motor, drive)
     pos = d_pos if position_gains is None else _gain_rows("position_gains", position_gains, 3)
     single = position_gains is None or np.asarray(position_gains).ndim == 1
     spd = d_spd if speed_gains is None else _finite("speed_gains", speed_gains)

@@ -397,10 +397,10 @@ def time_optimal_motion(traj, motor, drive, w_max, duty_max=1.0, fs=1e5, current
     ke, R, J, B = motor.ke, motor.R, motor.J, motor.B
     k_w = 2.0 * ke * ke / R + B  # torque lost per rad/s (N m s): back-EMF through 2R, friction
     tau = J / k_w  # s
-    T_s = ke * duty_max * drive.Vdc / R  # torque at standstill (N m)
-    w_inf = T_s / k_w  # the speed the acceleration heads for (rad/s)
     if not (0.0 < duty_max <= 1.0):
         raise ValueError(f"duty_max = {duty_max!r}: allowed is 0 < duty_max <= 1")
+    T_s = ke * duty_max * drive.Vdc / R  # torque at standstill (N m)
+    w_inf = T_s / k_w  # the speed the acceleration heads for (rad/s)
     if not (0.0 < w_max < w_inf):
         raise ValueError(
             f"w_max = {w_max!r} rad/s: allowed is 0 < w_max < {w_inf:.4g} rad/s, the no-load "
@@ -416,7 +416,7 @@ def time_optimal_motion(traj, motor, drive, w_max, duty_max=1.0, fs=1e5, current
         return tb, w * tau - w_inf * tb
 
     def peak(D):  # peak speed (rad/s) of a move of D (rad)
-        if sum(p[1] for p in (accel(w_max), brake(w_max))) <= D:
+        if accel(w_max)[1] + brake(w_max)[1] <= D:
             return w_max
         lo, hi = 0.0, w_max
         for _ in range(60):
@@ -439,25 +439,19 @@ def time_optimal_motion(traj, motor, drive, w_max, duty_max=1.0, fs=1e5, current
                 f"the move at {t0:g} s takes {1e3 * (ta + tc + tb):.3g} ms and does not end "
                 f"before the next one or the end of the run, at {t1:g} s"
             )
-        u = t[t >= t0] - t0
+        seg = t >= t0  # this move and the hold after it (the next move overwrites)
+        u = t[seg] - t0
         e_a = np.exp(-u / tau)
         v = np.maximum(u - ta - tc, 0.0)
         e_b = np.exp(-v / tau)
         w_a = w_inf * (1.0 - e_a)  # accelerating (rad/s)
         w_b = (wp + w_inf) * e_b - w_inf  # braking
         x_b = xa + wp * tc + (wp - w_b) * tau - w_inf * v  # braking (rad)
-        x = np.select(
-            [u < ta, u < ta + tc, u < ta + tc + tb],
-            [w_inf * u - w_a * tau, xa + wp * (u - ta), x_b],
-            D,
-        )
-        T = np.select(
-            [u < ta, u < ta + tc, u < ta + tc + tb],
-            [T_s - (k_w - B) * w_a, B * wp, -T_s - (k_w - B) * w_b],
-            0.0,
-        )
-        theta[t >= t0] = prev + sgn * x
-        torque[t >= t0] = sgn * T
+        phases = [u < ta, u < ta + tc, u < ta + tc + tb]  # accelerate, cruise, brake
+        x = np.select(phases, [w_inf * u - w_a * tau, xa + wp * (u - ta), x_b], D)
+        T = np.select(phases, [T_s - (k_w - B) * w_a, B * wp, -T_s - (k_w - B) * w_b], 0.0)
+        theta[seg] = prev + sgn * x
+        torque[seg] = sgn * T
         prev = target
     if current_lag:  # y[n] = a y[n-1] + (1 - a) x[n], the step-invariant first-order lag
         from scipy.signal import lfilter
