@@ -39,10 +39,15 @@ the loop's frequency response on a fine grid (checked against
 
 Defaults file
 -------------
-:func:`save_speed_defaults` writes the refined gains to ``bldc_course/defaults.json``
-(read by :func:`bldc_course.simulate.default_gains`).  It never changes an existing
-file silently: if the file holds different values it refuses unless called with
-``overwrite=True``; identical values are not rewritten.
+``bldc_course/defaults.json`` ships the refined gains (read by
+:func:`bldc_course.simulate.default_gains`).  Running the course never writes it: lecture
+3 refines the gains and compares them with the shipped ones
+(:func:`compare_speed_defaults`).  The file changes only by the explicit command
+``python -m bldc_course design --write``, which refines both schemes with the settings of
+:data:`DESIGN_REFINEMENT` (:func:`refine_speed_defaults`) and stores gains that differ
+from the shipped ones by more than :data:`DEFAULTS_RTOL`.  :func:`save_speed_defaults`
+never changes an existing file silently: if the file holds different values it refuses
+unless called with ``overwrite=True``; equal values are not rewritten.
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ import json
 import math
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -70,6 +76,11 @@ __all__ = [
     "evaluate_speed_pi",
     "Refinement",
     "refine_speed_pi",
+    "DESIGN_REFINEMENT",
+    "DEFAULTS_RTOL",
+    "DEFAULTS_SOURCE",
+    "refine_speed_defaults",
+    "compare_speed_defaults",
     "load_speed_defaults",
     "save_speed_defaults",
 ]
@@ -842,6 +853,96 @@ def refine_speed_pi(
 # ======================================================================================
 # The package defaults file
 # ======================================================================================
+#: Settings of :func:`refine_speed_pi` whose gains ``defaults.json`` ships (lecture 3's full
+#: run and ``python -m bldc_course design``): a 7 x 7 grid, then at most 80 Nelder-Mead
+#: iterations, on the default :class:`SpeedScenario` and margin floor.
+DESIGN_REFINEMENT = {"grid_points": 7, "maxiter": 80}
+
+#: Relative tolerance (-) within which refined gains are the shipped ones.  The refinement
+#: is deterministic on one machine, but the last bits of the floating-point arithmetic
+#: (the compiled kernel, the libraries) differ between machines, and the FOC gains move in
+#: their 7th significant digit (a relative 1e-6); 1e-4 covers that a hundred times over and
+#: is far below a change of the physics or of the method.
+DEFAULTS_RTOL = 1e-4
+
+#: How the shipped gains were made: stored as each entry's ``source``.
+DEFAULTS_SOURCE = (
+    "lecture 3: linear design (PM 60 deg) refined by refine_speed_pi (grid + Nelder-Mead) on "
+    "the switching simulation, stage-1 scenario, PM >= 45 deg, GM >= 6 dB"
+)
+
+
+def refine_speed_defaults(schemes=("six-step", "foc"), *, progress=None) -> dict:
+    """Refine the speed PIs the package ships, as lecture 3's full run does.
+
+    :func:`refine_speed_pi` from the linear design with :data:`DESIGN_REFINEMENT`, on the
+    default motor, drive and :class:`SpeedScenario` (a few seconds per scheme; the first
+    call in a fresh checkout also compiles the kernel, a minute or two).
+
+    Parameters
+    ----------
+    schemes : sequence of str
+        ``"six-step"`` and/or ``"foc"``.
+    progress : callable, optional
+        Called with a line of text (str) before and after each scheme.
+
+    Returns
+    -------
+    dict
+        ``scheme -> Refinement``.
+    """
+    out = {}
+    for scheme in schemes:
+        if progress is not None:
+            n = DESIGN_REFINEMENT["grid_points"]
+            progress(
+                f"{scheme}: refining the speed PI on the switching simulation ({n} x {n} grid, "
+                f"then at most {DESIGN_REFINEMENT['maxiter']} Nelder-Mead iterations) ..."
+            )
+        t0 = time.perf_counter()
+        out[scheme] = refine_speed_pi(scheme, **DESIGN_REFINEMENT)
+        if progress is not None:
+            r = out[scheme]
+            progress(
+                f"{scheme}: {r.n_evaluations} simulations in {time.perf_counter() - t0:.1f} s"
+                f" ({r.message})"
+            )
+    return out
+
+
+def compare_speed_defaults(gains: dict, path=None, rtol: float = DEFAULTS_RTOL) -> dict:
+    """Compare speed-PI gains with those a defaults file holds.
+
+    Parameters
+    ----------
+    gains : dict
+        ``scheme -> [kp, ki]`` (six-step: duty s/rad, duty/rad; FOC: A s/rad, A/rad).
+    path : str or Path, optional
+        Default ``bldc_course/defaults.json``.
+    rtol : float
+        Relative tolerance under which two gains agree (-), default :data:`DEFAULTS_RTOL`.
+
+    Returns
+    -------
+    dict
+        ``scheme -> {"shipped": [kp, ki] or None, "new": [kp, ki], "rel_diff": array of
+        the two relative differences (-, ``nan`` without shipped gains), "agree": bool}``.
+    """
+    shipped = load_speed_defaults(path)
+    out = {}
+    for scheme, g in gains.items():
+        new = np.asarray(g, dtype=float)
+        old = shipped.get(scheme)
+        if old is None:
+            rel, agree = np.full(new.shape, np.nan), False
+        else:
+            rel = np.abs(new - np.asarray(old)) / np.abs(np.asarray(old))
+            agree = bool(np.all(rel <= rtol))
+        out[scheme] = {"shipped": old, "new": [float(v) for v in new], "rel_diff": rel,
+                       "agree": agree}  # fmt: skip
+    return out
+
+
 def _defaults_path(path):
     from .simulate import DEFAULTS_FILE
 

@@ -238,6 +238,50 @@ def test_saving_the_package_file_resets_default_gains(tmp_path, monkeypatch):
     assert s1.load_speed_defaults() == {"foc": [0.031, 12.5]}
 
 
+def test_save_round_trips_every_bit(tmp_path):
+    """Refined gains carry 17 significant digits; the file gives them back to the bit."""
+    p = tmp_path / "defaults.json"
+    g = {"six-step": [0.018310122042712682, 19.42655858998085],
+         "foc": [0.034848933441070366 * (1 + 3e-16), 14.235706368546156]}  # fmt: skip
+    assert s1.save_speed_defaults(g, p)["written"]
+    back = s1.load_speed_defaults(p)
+    assert all(back[s] == g[s] for s in g)  # ==, not allclose
+
+
+# --- the shipped defaults: compared by the course, changed by one command only --------
+def test_compare_speed_defaults_within_the_machine_tolerance(tmp_path):
+    p = tmp_path / "defaults.json"
+    s1.save_speed_defaults({"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}, p)
+    before = p.read_bytes()
+    near = 1 + 0.5 * s1.DEFAULTS_RTOL  # a last-digit difference between machines, and more
+    far = 1 + 2.0 * s1.DEFAULTS_RTOL
+    c = s1.compare_speed_defaults({"six-step": [0.02 * near, 20.0 / near],
+                                   "foc": [0.03, 12.0 * far]}, p)  # fmt: skip
+    assert c["six-step"]["agree"] and not c["foc"]["agree"]
+    np.testing.assert_allclose(c["foc"]["rel_diff"], [0.0, 2.0 * s1.DEFAULTS_RTOL], rtol=1e-9)
+    assert c["foc"]["shipped"] == [0.03, 12.0] and c["foc"]["new"] == [0.03, 12.0 * far]
+    missing = s1.compare_speed_defaults({"foc": [0.03, 12.0]}, tmp_path / "none.json")
+    assert not missing["foc"]["agree"] and missing["foc"]["shipped"] is None
+    assert p.read_bytes() == before  # comparing never writes
+    # the tolerance covers the 7th digit and no more than a relative 1e-4
+    assert 1e-6 < s1.DEFAULTS_RTOL <= 1e-4
+
+
+def test_refine_speed_defaults_uses_the_shipped_settings(monkeypatch):
+    calls, lines = [], []
+
+    def fake(scheme, **kw):
+        calls.append((scheme, kw))
+        return SimpleNamespace(gains=np.array([1.0, 2.0]), n_evaluations=3, message="ok")
+
+    monkeypatch.setattr(s1, "refine_speed_pi", fake)
+    out = s1.refine_speed_defaults(progress=lines.append)
+    assert calls == [("six-step", s1.DESIGN_REFINEMENT), ("foc", s1.DESIGN_REFINEMENT)]
+    assert s1.DESIGN_REFINEMENT == {"grid_points": 7, "maxiter": 80}  # what lecture 3 says
+    assert set(out) == {"six-step", "foc"} and len(lines) == 4
+    assert "7 x 7 grid" in lines[0] and "3 simulations" in lines[1]
+
+
 # --- hygiene (imports: tests/test_house_rules.py) -------------------------------------
 def _public_callables():
     for name in s1.__all__:
