@@ -64,6 +64,14 @@ def _parser():
     t.add_argument("--overwrite", action="store_true", help="replace an existing result")
     t.add_argument("--inverter", choices=["switching", "average"], default="switching")
     t.add_argument("--no-progress", action="store_true")
+    d = sub.add_parser(
+        "design",
+        help="refine the stage-1 speed PIs as lecture 3 does and compare them with the shipped "
+        "defaults.json; --write stores them (a few seconds, plus a first compilation)",
+    )
+    d.add_argument("--write", action="store_true", help="write the refined gains to the file")
+    d.add_argument("--defaults", default=None, help="defaults file (default: the package's)")
+    d.add_argument("--no-progress", action="store_true")
     return p
 
 
@@ -184,10 +192,47 @@ def _tune(a) -> int:
     return 0
 
 
+def _design(a) -> int:
+    from . import stage1
+
+    def note(line):
+        print(line, file=sys.stderr, flush=True)
+
+    refined = stage1.refine_speed_defaults(progress=None if a.no_progress else note)
+    gains = {s: r.gains for s, r in refined.items()}
+    cmp = stage1.compare_speed_defaults(gains, a.defaults)
+    path = stage1._defaults_path(a.defaults)
+    units = {"six-step": ("duty s/rad", "duty/rad"), "foc": ("A s/rad", "A/rad")}
+    print(f"{'scheme':9s} {'gain':4s} {'shipped':>22s} {'refined':>22s} {'rel. diff':>9s}  unit")
+    for s, c in cmp.items():
+        for j, name in enumerate(("kp", "ki")):
+            old = "(none)" if c["shipped"] is None else repr(c["shipped"][j])
+            print(f"{s:9s} {name:4s} {old:>22s} {c['new'][j]!r:>22s} {c['rel_diff'][j]:9.1e}  "
+                  f"{units[s][j]}")  # fmt: skip
+    rtol = stage1.DEFAULTS_RTOL
+    same = [s for s, c in cmp.items() if c["agree"]]
+    if same:
+        print(f"{', '.join(same)}: agree with {path} within rtol {rtol:g} (the last-digit "
+              "differences between machines): not rewritten")  # fmt: skip
+    if len(same) == len(cmp):
+        return 0
+    if not a.write:
+        print(f"nothing written: pass --write to store the refined gains in {path}")
+        return 0
+    info = stage1.save_speed_defaults(
+        gains, path, source=stage1.DEFAULTS_SOURCE, overwrite=True, rtol=rtol
+    )
+    for s, c in info["changed"].items():
+        print(f"wrote {info['path']}: {s} speed gains {c['old']} -> {c['new']}")
+    return 0
+
+
 def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     try:
         a = _parser().parse_args(argv)
+        if a.command == "design":
+            return _design(a)
         if a.command == "tune":
             return _tune(a)
         d = _simulate(a)

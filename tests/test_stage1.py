@@ -282,6 +282,66 @@ def test_refine_speed_defaults_uses_the_shipped_settings(monkeypatch):
     assert "7 x 7 grid" in lines[0] and "3 simulations" in lines[1]
 
 
+@pytest.fixture
+def design_cli(tmp_path, monkeypatch):
+    """``python -m bldc_course design`` with a fast fake refinement and a temporary copy of
+    the package's defaults file in its place (the real one is only read)."""
+    cli = importlib.import_module("bldc_course.cli")
+    sim = importlib.import_module("bldc_course.simulate")
+    pkg = tmp_path / "defaults.json"
+    pkg.write_bytes(Path(sim.DEFAULTS_FILE).read_bytes())
+    monkeypatch.setattr(sim, "DEFAULTS_FILE", pkg)
+    monkeypatch.setattr(sim, "_DESIGN_CACHE", {})
+    shipped = s1.load_speed_defaults(pkg)
+    refined = {s: np.array(g) for s, g in shipped.items()}
+    monkeypatch.setattr(s1, "refine_speed_pi", lambda scheme, **kw: SimpleNamespace(
+        gains=refined[scheme].copy(), n_evaluations=1, message="fake"))  # fmt: skip
+    return SimpleNamespace(main=cli.main, pkg=pkg, shipped=shipped, refined=refined)
+
+
+def test_design_command_compares_and_writes_nothing_without_write(design_cli, capsys):
+    d = design_cli
+    before = d.pkg.read_bytes()
+    d.refined["foc"] = d.refined["foc"] * [1.01, 1.0]  # the method changed: 1 % in kp
+    assert d.main(["design"]) == 0
+    out = capsys.readouterr()
+    assert "six-step: agree" in out.out and "nothing written: pass --write" in out.out
+    assert "1.0e-02" in out.out  # the relative difference of FOC's kp
+    assert "refining the speed PI" in out.err  # progress goes to stderr
+    assert d.pkg.read_bytes() == before
+
+
+def test_design_command_write_stores_only_what_changed(design_cli, tmp_path, capsys):
+    d = design_cli
+    d.refined["six-step"] = d.refined["six-step"] * (1 + 0.1 * s1.DEFAULTS_RTOL)  # last digits
+    d.refined["foc"] = d.refined["foc"] * [1.01, 1.0]
+    assert d.main(["design", "--write", "--no-progress"]) == 0
+    out = capsys.readouterr()
+    assert "wrote" in out.out and out.err == ""
+    now = s1.load_speed_defaults(d.pkg)
+    assert now["six-step"] == d.shipped["six-step"]  # within DEFAULTS_RTOL: kept as shipped
+    assert now["foc"] == list(d.refined["foc"])
+    data = json.loads(d.pkg.read_text())
+    assert data["foc"]["source"] == s1.DEFAULTS_SOURCE
+    # a second run finds its own gains: agrees, writes nothing
+    before = d.pkg.read_bytes()
+    assert d.main(["design", "--write", "--no-progress"]) == 0
+    assert "not rewritten" in capsys.readouterr().out and d.pkg.read_bytes() == before
+    # another file, given by --defaults, is written instead of the package's
+    other = tmp_path / "sub" / "other.json"
+    assert d.main(["design", "--write", "--no-progress", "--defaults", str(other)]) == 0
+    assert s1.load_speed_defaults(other) == {s: list(g) for s, g in d.refined.items()}
+    assert d.pkg.read_bytes() == before
+
+
+def test_design_command_equal_gains_leave_the_file_alone(design_cli, capsys):
+    d = design_cli
+    before = d.pkg.read_bytes()
+    assert d.main(["design", "--write", "--no-progress"]) == 0
+    assert "six-step, foc: agree" in capsys.readouterr().out
+    assert d.pkg.read_bytes() == before
+
+
 # --- hygiene (imports: tests/test_house_rules.py) -------------------------------------
 def _public_callables():
     for name in s1.__all__:
