@@ -12,11 +12,17 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
   the ``nlsys`` of :mod:`bldc_course.linear`) and through ``scipy.integrate.solve_ivp``;
 * import plus first simulation with a warm numba cache, in a fresh interpreter;
 * closed loop (cascaded position control on the default trajectory), when available;
-* the compiled kernel alone on the arrays of some of these jobs (minimum of the repeats).
+* the compiled kernel alone on the arrays of some of these jobs (minimum of the repeats);
+* lecture 3's speed-PI panel: the redraw after a slider move (ms, median and 90th
+  percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it).
+
+Timing lives here and only here: no test and no notebook cell asserts on elapsed time.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import statistics
@@ -30,6 +36,7 @@ import numpy as np
 from bldc_course.simulate import run_open_loop
 
 REPEATS = int(os.environ.get("BENCH_REPEATS", "15"))
+REDRAW_MOVES = int(os.environ.get("BENCH_REDRAW_MOVES", "20"))
 OPEN = dict(duty=0.6, load_torque=0.02, dt_out=1e-4)
 
 
@@ -173,6 +180,32 @@ def bench_closed_loop(results):
         results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = t1 / t10
 
 
+def bench_widget_redraw(results, moves=REDRAW_MOVES):
+    """Lecture 3's speed-PI panel (six-step, the shipped gains as its preset): ``moves``
+    programmatic slider moves (``set_gains``, kp by factors 1/1.5 to 1.5), each one
+    simulation of the 60 ms stage-1 scenario on the switching model, the linear loop's
+    margins and prediction, and the figure.  Median and 90th percentile (ms) of the
+    panel's ``timing`` parts; the first draw (a warm-up) is not counted."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from bldc_course import widgets
+    from bldc_course.simulate import default_gains
+
+    g0 = np.array(default_gains("six-step")["speed"])
+    sink = io.StringIO()  # outside a kernel, display() prints the figure's repr
+    with contextlib.redirect_stdout(sink):
+        panel = widgets.speed_pi_panel("six-step", presets={"shipped": g0})
+        factors = np.exp(np.linspace(-np.log(1.5), np.log(1.5), moves))
+        parts = {k: [] for k in ("total_s", "simulate_s", "linear_s", "plot_s")}
+        for f in np.concatenate([factors[0::2], factors[1::2][::-1]]):  # no move twice
+            panel.set_gains(g0 * np.array([f, 1.0]))
+            for k, v in parts.items():
+                v.append(1e3 * panel.timing[k])
+    for name, q in (("median", 50), ("p90", 90)):
+        results[f"speed-PI panel redraw, six-step, {name} of {moves} moves (ms)"] = {
+            k[:-2]: float(np.percentile(v, q)) for k, v in parts.items()
+        }
+
+
 TARGETS = {
     "six-step switching, 1 cand, 1 core": "<= 3",
     "six-step average, 1 cand, 1 core": "<= 1",
@@ -183,7 +216,17 @@ TARGETS = {
     "closed loop six-step, batch speed-up vs 10 single calls": ">= 1.7",
     "closed loop foc, batch speed-up vs 10 single calls": ">= 1.7",
     "NSGA-II six-step + FOC, pop 10, 30 gen (s)": "< 20 s",
+    f"speed-PI panel redraw, six-step, p90 of {REDRAW_MOVES} moves (ms)": "< 1000 ms",
 }
+
+
+def figure(k, v):
+    """A result as the table shows it: a number with its unit, or a redraw's parts (ms)."""
+    if isinstance(v, dict):
+        rest = " / ".join(f"{p} {x:.0f}" for p, x in v.items() if p != "total")
+        return f"{v['total']:.0f} ({rest})"
+    unit = "" if ("(s)" in k or "speed-up" in k) else " ms/s"
+    return f"{v:.3g}{unit}"
 
 
 def bench_tuning(results):
@@ -202,8 +245,7 @@ def write_readme(results, path="README.md"):
     """Replace the table between the bench markers of the README with these figures."""
     rows = ["| job | figure | target |", "|---|---|---|"]
     for k, v in results.items():
-        unit = "" if ("(s)" in k or "speed-up" in k) else " ms/s"
-        rows.append(f"| {k} | {v:.3g}{unit} | {TARGETS.get(k, '')} |")
+        rows.append(f"| {k} | {figure(k, v)} | {TARGETS.get(k, '')} |")
     stamp = time.strftime("%Y-%m-%d")
     text = open(path).read()
     a = text.index("<!-- bench -->") + len("<!-- bench -->")
@@ -223,10 +265,13 @@ def main():
     bench_startup(results)
     bench_closed_loop(results)
     bench_tuning(results)
+    bench_widget_redraw(results)
     ref = results["six-step average, 1 cand, 1 core"]
     print(f"{'job':62s} {'ms per simulated s':>20s}")
     for k, v in results.items():
-        if "(s)" in k or "speed-up" in k:
+        if isinstance(v, dict):
+            print(f"{k:62s} {figure(k, v):>20s}")
+        elif "(s)" in k or "speed-up" in k:
             print(f"{k:62s} {v:20.3g}")
         else:
             print(f"{k:62s} {v:20.3g}   ({v / ref:6.1f} x our average model)")

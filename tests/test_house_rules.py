@@ -1,12 +1,15 @@
 """House rules over the whole package.
 
-Every public function documents every argument (python-control's docstrings_test), and
-the physics modules never import matplotlib or ipywidgets (motulator's model/utils split).
+Every public function documents every argument (python-control's docstrings_test), the
+physics modules never import matplotlib or ipywidgets (motulator's model/utils split), and
+no test or notebook cell asserts on wall-clock time (a loaded machine would fail it; timing
+belongs to ``make bench``, benchmarks/run.py).
 """
 
 import ast
 import importlib
 import inspect
+import re
 from pathlib import Path
 
 import pytest
@@ -56,3 +59,64 @@ def test_physics_modules_import_no_plotting_or_widgets(name):
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module.split(".")[0])
     assert not names & {"matplotlib", "ipywidgets"}
+
+
+# --- no assert on elapsed time ----------------------------------------------------------
+ROOT = Path(__file__).resolve().parent.parent
+
+#: What an assert on wall-clock time mentions: a clock, an elapsed or wall time, a redraw
+#: time, or a value read out of a ``timing`` dict (its keys alone are fine to check).
+CLOCK = re.compile(
+    r"\b(t_redraw|elapsed\w*|wall\w*|seconds|perf_counter\w*|monotonic\w*|process_time\w*"
+    r"|timeit|time\.time)\b"
+    r"|timing\s*\[|timing\.(values|get|items)\b"
+)
+
+
+def timing_asserts(source: str) -> list[tuple[int, str]]:
+    """``(line, text)`` of every ``assert`` statement whose condition mentions the clock
+    (its message may talk about time), and every such call of an ``assert*`` function
+    (``np.testing.assert_array_less``, ...), in line order."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        is_call = isinstance(node, ast.Call) and (
+            getattr(node.func, "attr", None) or getattr(node.func, "id", "")
+        ).startswith("assert")
+        if isinstance(node, ast.Assert) or is_call:
+            checked = node.test if isinstance(node, ast.Assert) else node
+            if CLOCK.search(ast.get_source_segment(source, checked) or ""):
+                text = ast.get_source_segment(source, node) or ""
+                found.append((node.lineno, text.splitlines()[0]))
+    return sorted(found)
+
+
+def test_the_timing_check_catches_what_it_is_for():
+    bad = (
+        "assert max(t_redraw) < 1.0\n"
+        "assert panel.timing['total_s'] < 1.0  # one redraw\n"
+        "assert (\n    time.perf_counter() - t0\n    < 2\n)\n"
+        "np.testing.assert_array_less(elapsed, 1.0)\n"
+        "assert info['seconds'] < 20\n"
+    )
+    assert [line for line, _ in timing_asserts(bad)] == [1, 2, 3, 7, 8]
+    fine = (
+        "assert set(panel.timing) == {'simulate_s', 'total_s'}\n"
+        "assert second_half.min() < 0.85 * T_avg\n"
+        "t = time.perf_counter()\n"
+        "print(f'{panel.timing[\"total_s\"]:.3f} s')\n"
+        "assert ok, f'took {elapsed:.1f} s'\n"  # the message may talk about time
+    )
+    assert timing_asserts(fine) == []
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((ROOT / "tests").glob("*.py")) + sorted((ROOT / "notebooks").glob("*.py")),
+    ids=lambda p: f"{p.parent.name}/{p.name}",
+)
+def test_no_assert_on_wall_clock_time(path):
+    found = timing_asserts(path.read_text(encoding="utf-8"))
+    assert not found, (
+        f"{path.name} asserts on elapsed time, which a loaded machine fails: {found}; print "
+        "it if it teaches something, and measure it in benchmarks/run.py (make bench)"
+    )

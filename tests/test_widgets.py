@@ -40,8 +40,7 @@ def test_speed_pi_panel_builds_and_updates(model):
                 "crossover_hz", "bandwidth_hz", "failed"):  # fmt: skip
         assert key in s
     assert np.isfinite(s["J"]) and not s["failed"]
-    assert set(panel.timing) == {"simulate_s", "linear_s", "plot_s", "total_s"}
-    assert panel.timing["total_s"] < 1.0  # one redraw, headless
+    assert set(panel.timing) == {"simulate_s", "linear_s", "plot_s", "total_s"}  # make bench
     assert "PM" in panel.status.value
 
 
