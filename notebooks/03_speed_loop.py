@@ -38,13 +38,11 @@
 # 5. check a linear design on the switching simulation and explain where it differs;
 # 6. refine gains on the nonlinear simulation with a stated objective and a robustness
 #    floor, and judge whether the result is better;
-# 7. store tuned gains as package defaults, reproducibly.
+# 7. check tuned gains against the package's shipped defaults, and say how those change.
 
 # %%
 import math
-import tempfile
 import time
-from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -328,13 +326,13 @@ assert checks5[("six-step", 0.0, "paper's motor")][0] > 3 * os_lin["six-step"]
 # **Optimiser** (`stage1.refine_speed_pi`): the gains move by factors, `x = ln(g/g0)`;
 # a 7 × 7 grid from 1/4 to 4 times the linear design is simulated in one batched call,
 # then Nelder-Mead (scipy, at most 80 iterations) starts from the best grid point
-# (under test: a 3 × 3 grid and 15 iterations). The simulation is
+# (`stage1.DESIGN_REFINEMENT`; under test: a 3 × 3 grid and 15 iterations). The simulation is
 # deterministic, so the result is reproducible. The start is always evaluated, so the
 # refined objective can only be lower or equal.
 
 # %%
 scenario = stage1.SpeedScenario()
-opts = dict(grid_points=3, maxiter=15) if QUICK else dict(grid_points=7, maxiter=80)
+opts = dict(grid_points=3, maxiter=15) if QUICK else stage1.DESIGN_REFINEMENT
 ref, t_ref = {}, {}
 for s in SCHEMES:
     t0 = time.perf_counter()
@@ -473,49 +471,48 @@ print(
 )
 
 # %% [markdown]
-# ## 8. The refined gains become the package defaults
+# ## 8. The refined gains are the package defaults
 #
 # `default_gains(scheme)` — what stage 2 and every closed-loop simulation use when no
-# speed gains are given — reads `bldc_course/defaults.json` if it holds the scheme, else
-# falls back to the linear design. `stage1.save_speed_defaults` writes the file. It never
-# changes an existing file silently: different values are only replaced with
-# `overwrite=True`, equal values are not rewritten. Re-running this notebook in full
-# reproduces the same gains (the refinement is deterministic), so the file only changes
-# when the physics or the method does. Under test the notebook writes to a temporary
-# file instead and leaves the package alone.
+# speed gains are given — reads `bldc_course/defaults.json`, which ships with the package,
+# and falls back to the linear design for a scheme it does not hold. This lecture does not
+# write that file: running the course leaves the package as it found it. The shipped gains
+# change only by an explicit command,
+#
+# `python -m bldc_course design --write`
+#
+# which runs the refinement of section 6 with the same settings
+# (`stage1.DESIGN_REFINEMENT`) for both schemes, prints the refined gains against the
+# shipped ones, and writes a scheme's gains only where they differ by more than
+# `stage1.DEFAULTS_RTOL`; without `--write` it only prints (a few seconds). The refinement
+# is deterministic on one machine, but the last bits of floating-point arithmetic differ
+# between machines and move the FOC gains in their 7th digit, so the check below compares
+# within a relative 1e-4, not to the bit. (Under test the refinement is shortened and ends
+# elsewhere: the comparison is shown, not asserted.)
 
 # %%
-new = {s: ref[s].gains for s in SCHEMES}
-source = (
-    "lecture 3: linear design (PM 60 deg) refined by refine_speed_pi (grid + Nelder-Mead) on "
-    "the switching simulation, stage-1 scenario, PM >= 45 deg, GM >= 6 dB"
-)
-if QUICK:
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "defaults.json"
-        info = stage1.save_speed_defaults(new, path, source=source)
-        back = stage1.load_speed_defaults(path)
-        again = stage1.save_speed_defaults(new, path, source=source)
-        try:
-            stage1.save_speed_defaults({"foc": new["foc"] * 1.1}, path)
-            refused = False
-        except FileExistsError:
-            refused = True
-    print(f"test run: wrote a temporary file ({info['written']}), rewrote it ({again['written']}),"
-          f" refused a different one without overwrite=True ({refused})")  # fmt: skip
-    assert info["written"] and not again["written"] and refused
-    assert all(np.allclose(back[s], new[s], rtol=1e-15) for s in SCHEMES)
-else:
-    info = stage1.save_speed_defaults(new, source=source, overwrite=True)
-    if info["written"]:
-        for s, c in info["changed"].items():
-            print(f"wrote {info['path']}: {s} speed gains {c['old']} -> {c['new']}")
-    else:
-        print(f"{info['path']} already holds these gains: not rewritten")
-    for s in SCHEMES:
-        g = default_gains(s)
-        print(f"default_gains({s!r})['speed'] = {g['speed']}  ({g['source']})")
-        assert np.allclose(g["speed"], new[s], rtol=1e-12)
+shipped = stage1.load_speed_defaults()
+cmp = stage1.compare_speed_defaults({s: ref[s].gains for s in SCHEMES})
+table(
+    ["scheme", "shipped kp, ki", "refined here kp, ki", "largest relative difference"],
+    [[s, ", ".join(f"{v:.6g}" for v in c["shipped"]), ", ".join(f"{v:.6g}" for v in c["new"]),
+      f"{np.max(c['rel_diff']):.1e}"] for s, c in cmp.items()],
+)  # fmt: skip
+for s in SCHEMES:
+    g = default_gains(s)
+    print(f"default_gains({s!r})['speed'] = {g['speed']}  ({g['source']})")
+agree = all(c["agree"] for c in cmp.values())
+print(f"refined here and shipped {'agree' if agree else 'differ'} within rtol "
+      f"{stage1.DEFAULTS_RTOL:g}" + (" (a shortened test run)" if QUICK else ""))  # fmt: skip
+
+# %%
+# Checks: default_gains serves the shipped file's speed gains; the full run's refinement
+# reproduces them within DEFAULTS_RTOL = 1e-4 (machines differ in the 7th digit).
+for s in SCHEMES:
+    assert default_gains(s)["speed"] == shipped[s], s
+assert stage1.DEFAULTS_RTOL == 1e-4  # the tolerance the text states
+if not QUICK:
+    assert agree, f"{cmp}: see `python -m bldc_course design`; --write stores the refined gains"
 
 # %% [markdown]
 # ## 9. Summary
