@@ -209,6 +209,12 @@ def _design(a) -> int:
             old = "(none)" if c["shipped"] is None else repr(c["shipped"][j])
             print(f"{s:9s} {name:4s} {old:>22s} {c['new'][j]!r:>22s} {c['rel_diff'][j]:9.1e}  "
                   f"{units[s][j]}")  # fmt: skip
+    for s, r in refined.items():
+        m = r.margins
+        print(f"{s}: refined = linear design x {r.gains[0] / r.start[0]:.2f} (kp), "
+              f"x {r.gains[1] / r.start[1]:.2f} (ki); linear loop PM "
+              f"{m['phase_margin_deg']:.1f} deg, GM {m['gain_margin_db']:.1f} dB; objective "
+              f"{1e3 * r.J_start:.3f} -> {1e3 * r.J:.3f} ms")  # fmt: skip
     rtol = stage1.DEFAULTS_RTOL
     same = [s for s, c in cmp.items() if c["agree"]]
     if same:

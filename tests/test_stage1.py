@@ -294,8 +294,10 @@ def design_cli(tmp_path, monkeypatch):
     monkeypatch.setattr(sim, "_DESIGN_CACHE", {})
     shipped = s1.load_speed_defaults(pkg)
     refined = {s: np.array(g) for s, g in shipped.items()}
+    margins = {"phase_margin_deg": 45.0, "gain_margin_db": 8.0}
     monkeypatch.setattr(s1, "refine_speed_pi", lambda scheme, **kw: SimpleNamespace(
-        gains=refined[scheme].copy(), n_evaluations=1, message="fake"))  # fmt: skip
+        gains=refined[scheme].copy(), start=refined[scheme] / [2.0, 1.0], margins=margins,
+        J_start=2e-3, J=1e-3, n_evaluations=1, message="fake"))  # fmt: skip
     return SimpleNamespace(main=cli.main, pkg=pkg, shipped=shipped, refined=refined)
 
 
@@ -307,6 +309,8 @@ def test_design_command_compares_and_writes_nothing_without_write(design_cli, ca
     out = capsys.readouterr()
     assert "six-step: agree" in out.out and "nothing written: pass --write" in out.out
     assert "1.0e-02" in out.out  # the relative difference of FOC's kp
+    assert "six-step: refined = linear design x 2.00 (kp), x 1.00 (ki)" in out.out
+    assert "PM 45.0 deg, GM 8.0 dB; objective 2.000 -> 1.000 ms" in out.out
     assert "refining the speed PI" in out.err  # progress goes to stderr
     assert d.pkg.read_bytes() == before
 
