@@ -641,9 +641,10 @@ display(Markdown("\n".join(rows)))
 #    (the table gives this run's answer). Which front reaches the lower f2 is decided by
 #    where one NSGA-II run of 10 x 30 happens to search, not by the drive: the seed study
 #    below shows the lowest f2 of each scheme moving by a factor of three to five from seed
-#    to seed on one model. Earlier versions of this course's model, which moved f2 by
-#    about 0.1 % at fixed gains, already gave FOC's lowest f2 as 2.96 in one run and 1.96
-#    in the next, with six-step's (2.74) between them. What holds in every run is the
+#    to seed on one model (it prints the ranges). The search is chaotic: a change of the
+#    model far below anything this lecture shows (0.1 % of f2 at fixed gains, or the
+#    speed PI's gains in their last digits) moves one run's front as much as another
+#    seed does, so one run's digits are no property of the drive. What holds in every run is the
 #    comparison at *tight* tracking (requirements within 0.2 % of the best f1 both
 #    reach, the fast ends every run finds) and at equal gains (the sweep above): there
 #    FOC's f2 is lower. Over all the requirements both fronts meet it is not: that share
@@ -664,9 +665,10 @@ display(Markdown("\n".join(rows)))
 #    limit, not the scheme.
 # 3. **Broader front.** *Not decidable from one run*, for the reason of point 1: the
 #    breadth of a 300-evaluation front in f2 is set by how far the search got towards
-#    low `kp`. FOC does offer the cheaper trade-off in this run (checked below): its f2
-#    falls by more than a quarter for an IAE cost below 1 %, in the spirit of the
-#    paper's remark that balanced solutions are "more readily attainable".
+#    low `kp`. Near the floor both fronts offer a cheap trade-off, in the spirit of the
+#    paper's remark that balanced solutions are "more readily attainable": within 1 % of
+#    the best f1, f2 falls in every run of the seed study, by a fifth or more in most (it
+#    prints the range for each scheme), and FOC's is not the cheaper one in every run.
 # 4. **Zero steady-state error of the chosen FOC solutions.** *Confirmed*: integral
 #    action and a well-damped loop end the final hold within a micro-radian.
 # 5. **Fig. 11: FOC ripple higher, more irregular and persistent.** Here the paper
@@ -690,9 +692,6 @@ if not QUICK:
     assert abs(Ff[:, 0].min() / F6[:, 0].min() - 1) < 0.01  # position control: a tie
     assert max(Ff[:, 0].min(), F6[:, 0].min()) <= 1.05 * iae_floor  # near the floor
     assert met_six[2, 1] > met_six[0, 1]  # the six-step min-f2 solution rings
-    # FOC's cheaper trade-off: f2 falls by more than a quarter within 1 % of its best f1
-    near = Ff[:, 0] <= 1.01 * Ff[:, 0].min()
-    assert Ff[near, 1].min() < 0.75 * Ff[np.argmin(Ff[:, 0]), 1]
 # Checks that hold for any front: the fronts respect the floor; FOC's chosen solutions
 # have zero steady-state error.
 for key in order:
@@ -728,6 +727,19 @@ for key, tab in seed_rows.items():
         lines.append(f"| {key} | {sd} | {f1:.5f} | {f2:.3f} | {sp1:.2f} | {sp2:.2f} |")
 display(Markdown("\n".join(lines)))
 
+
+def cheap_fall(F):
+    """How much f2 falls (-) within 1 % of a front's best f1, against f2 at the best f1."""
+    near = F[:, 0] <= 1.01 * F[:, 0].min()
+    return 1.0 - F[near, 1].min() / F[np.argmin(F[:, 0]), 1]
+
+
+fall = {key: np.array([cheap_fall(F) for F in Fs]) for key, Fs in seed_fronts.items()}
+for key, tab in seed_rows.items():
+    print(f"{key}, over {len(tab)} seeds: lowest f2 {tab[:, 1].min():.2f}-{tab[:, 1].max():.2f}, "
+          f"f1 spread {tab[:, 2].min():.2f}-{tab[:, 2].max():.2f} %; within 1 % of the best "
+          f"f1 f2 falls by {100 * fall[key].min():.0f}-{100 * fall[key].max():.0f} %")  # fmt: skip
+
 # %% [markdown]
 # The two schemes of each seed side by side: the share of tracking requirements where
 # FOC's best f2 is lower, for requirements up to 0.2, 0.5, 1 and 2 % above the best f1
@@ -758,13 +770,15 @@ display(Markdown("\n".join(lines)))
 
 # %%
 # Checks: the best f1 is reproducible across seeds; the lowest f2 is not, and its spread
-# over seeds exceeds the gap between the schemes in the seed-0 runs.
+# over seeds exceeds the gap between the schemes in the seed-0 runs. Near the floor f2
+# falls in every run, by a fifth or more in most (point 3).
 for key, tab in seed_rows.items():
     assert np.all(np.isfinite(tab)), key
     if not QUICK:
         assert np.ptp(tab[:, 0]) < 1e-3 * tab[:, 0].min(), key
         gap = abs(seed_rows["six-step"][0, 1] - seed_rows["FOC"][0, 1])
         assert np.ptp(tab[:, 1]) > gap, key
+        assert np.all(fall[key] > 0) and np.mean(fall[key] >= 0.2) > 0.5, key
 # At tight tracking FOC is lower in every run; over all requirements not in every run.
 if not QUICK:
     assert np.all(seed_lower[:, 0] > 0.5)
