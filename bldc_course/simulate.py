@@ -529,7 +529,7 @@ class LoopCfg:
         FOC voltage limit (V); default the SVPWM linear range Vdc/sqrt(3).
     Tf : float or None
         Position PID derivative filter time constant (s); default 1/(2 pi speed-loop
-        bandwidth) from :func:`bldc_course.linear.default_filter_tc`.
+        bandwidth) from :func:`bldc_course.design.default_filter_tc`.
     n_pos, n_spd : int
         The position and speed loops run every n control periods (-).
     encoder_bits : int
@@ -584,11 +584,11 @@ class LoopCfg:
 
 def _design(scheme, motor, drive):
     """Speed and current PI from the linear design (python-control), with the filter Tf."""
-    from . import linear
+    from . import design
 
-    cur = linear.design_current_pi(motor, drive)
-    spd = linear.design_speed_pi(motor, drive, scheme=scheme, current_pi=cur)
-    return spd, cur, linear.default_filter_tc(spd)
+    cur = design.design_current_pi(motor, drive)
+    spd = design.design_speed_pi(motor, drive, scheme=scheme, current_pi=cur)
+    return spd, cur, design.default_filter_tc(spd)
 
 
 _DESIGN_CACHE: dict = {}
@@ -630,7 +630,9 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
                 out.update({k: saved[k] for k in ("speed", "position") if k in saved})
                 out["source"] = f"{DEFAULTS_FILE.name} ({saved.get('source', 'saved')})"
                 # the derivative filter follows the speed loop actually in use
-                out["Tf"] = _linear().default_filter_tc(speed_pi_in_use(scheme, out["speed"]))
+                out["Tf"] = _design_module().default_filter_tc(
+                    speed_pi_in_use(scheme, out["speed"])
+                )
         _DESIGN_CACHE[key] = out
     d = _DESIGN_CACHE[key]
     return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
@@ -673,14 +675,14 @@ def default_trajectory(seed: int = 0, duration: float | None = None):
     return random_trajectory(duration=duration, seed=seed)
 
 
-def _linear():
-    from . import linear
+def _design_module():
+    from . import design
 
-    return linear
+    return design
 
 
 def speed_pi_in_use(scheme, gains, motor=None, drive=None):
-    """The :class:`~bldc_course.linear.SpeedPI` record of given speed-PI gains.
+    """The :class:`~bldc_course.design.SpeedPI` record of given speed-PI gains.
 
     The linear design with ``gains`` in place of its own and the margins and bandwidth
     recomputed on the same sampled loop (:class:`bldc_course.stage1.SpeedLoopModel`).
@@ -714,12 +716,14 @@ def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
 
     Returns
     -------
-    bldc_course.linear.PositionBounds
+    bldc_course.design.PositionBounds
         With the reasoning in its docstring; ``.as_arrays()`` gives (xl, xu).
     """
     d = default_gains(scheme, motor, drive)
     sp = speed_pi_in_use(scheme, d["speed"], motor, drive)
-    return _linear().position_pid_bounds(motor, drive, scheme=scheme, Tf=d["Tf"], speed_pi=sp)
+    return _design_module().position_pid_bounds(
+        motor, drive, scheme=scheme, Tf=d["Tf"], speed_pi=sp
+    )
 
 
 def _gain_rows(name, gains, n):

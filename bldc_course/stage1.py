@@ -1,7 +1,7 @@
 r"""Stage 1 of the paper's tuning: the speed PI, judged and refined on the switching model.
 
 The paper tunes the cascade in two stages: first the speed PI with the position loop
-open, then the position PID by NSGA-II.  :func:`bldc_course.linear.design_speed_pi`
+open, then the position PID by NSGA-II.  :func:`bldc_course.design.design_speed_pi`
 designs the speed PI on the linear, sampled loop (a phase-margin target with ZOH and the
 one-sample computation delay).  This module checks that design on the nonlinear
 switching simulation (:func:`bldc_course.simulate.simulate_speed`) and refines it there
@@ -64,7 +64,7 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-from . import linear as lin
+from . import design, loops
 from .params import DrivePars, MotorPars
 
 __all__ = [
@@ -301,10 +301,10 @@ def speed_objective(metrics: dict, overshoot_free: float = 0.05, overshoot_weigh
 class SpeedLoopModel:
     """The linear, sampled speed loop of a scheme, for any speed-PI gains.
 
-    Built once from :func:`bldc_course.linear.speed_plant` (ZOH plant, one-sample
+    Built once from :func:`bldc_course.design.speed_plant` (ZOH plant, one-sample
     computation delay, for FOC the closed current loops); the loop is
     ``L(z) = (kp + ki I(z)) P(z)`` with the PI's integrator ``I(z)``, exactly as
-    :func:`~bldc_course.linear.design_speed_pi` computes it.
+    :func:`~bldc_course.design.design_speed_pi` computes it.
 
     Parameters
     ----------
@@ -335,18 +335,18 @@ class SpeedLoopModel:
         self.motor = MotorPars() if motor is None else motor
         self.drive = DrivePars() if drive is None else drive
         self.delay_samples = int(delay_samples)
-        self.design = lin.design_speed_pi(
+        self.design = design.design_speed_pi(
             self.motor, self.drive, scheme, delay_samples=self.delay_samples
         )
         self.Ts = self.drive.T_pwm
-        S = lin.speed_plant(
+        S = design.speed_plant(
             self.motor, self.drive, scheme, self.design.current_pi, 0.0, self.delay_samples
         )
         # the same SISO plant design_speed_pi solves on (theta integrator removed)
-        self.plant = lin._omega_tf(S)
+        self.plant = design.omega_tf(S)
         w_ny = math.pi / self.Ts
         self._w = np.logspace(math.log10(w_ny) - 5, math.log10(w_ny * (1 - 1e-6)), int(n_freq))
-        self._P = lin._freqresp(self.plant, self._w)
+        self._P = loops.freqresp(self.plant, self._w)
         z = np.exp(1j * self._w * self.Ts)
         self._I = self.Ts * z / (z - 1.0)  # backward-Euler integrator, the kernel's PI
 
@@ -365,7 +365,7 @@ class SpeedLoopModel:
         control.TransferFunction
             ``L(z)`` (-), ``dt = Ts``.
         """
-        return lin.discrete_loop(self.plant, kp, ki, self.Ts, 0, self.design.pi_method)
+        return loops.discrete_loop(self.plant, kp, ki, self.Ts, 0, self.design.pi_method)
 
     def margins(self, kp, ki):
         """Phase and gain margins for arrays of gains, from the frequency response.
@@ -425,14 +425,14 @@ class SpeedLoopModel:
         Returns
         -------
         dict
-            :func:`bldc_course.linear.loop_margins` of ``L(z)``, plus
+            :func:`bldc_course.loops.loop_margins` of ``L(z)``, plus
             ``closed_loop_bandwidth_hz`` (Hz) of ``omega_ref -> omega``.
         """
         L = self.loop(kp, ki)
-        m = lin.loop_margins(L)
+        m = loops.loop_margins(L)
         import control as ct
 
-        m["closed_loop_bandwidth_hz"] = lin.closed_loop_bandwidth(ct.feedback(L, 1))
+        m["closed_loop_bandwidth_hz"] = loops.closed_loop_bandwidth(ct.feedback(L, 1))
         return m
 
     def step(self, kp: float, ki: float, t, amplitude: float = 1.0, reference_lead: int = 0):
@@ -472,7 +472,7 @@ class SpeedLoopModel:
     def response(self, kp: float, ki: float, scenario: SpeedScenario, reference_lead: int = 0):
         """Linear prediction of a scenario: the speed for its reference and load steps.
 
-        The closed loop of :func:`bldc_course.linear.speed_loop` (inputs ``omega_ref``
+        The closed loop of :func:`bldc_course.design.speed_loop` (inputs ``omega_ref``
         and ``T_L``), simulated with ``control.forced_response`` at the sample instants.
         No duty, current or voltage limit, no commutation, no discontinuous conduction:
         where the prediction leaves the simulation, one of these is at work.
@@ -499,7 +499,7 @@ class SpeedLoopModel:
         """
         import control as ct
 
-        S = lin.speed_loop(self.motor, self.drive, replace(self.design, kp=float(kp),
+        S = design.speed_loop(self.motor, self.drive, replace(self.design, kp=float(kp),
                                                            ki=float(ki)))  # fmt: skip
         S = S[S.output_labels.index("omega"), :]
         n = int(round(scenario.duration / self.Ts)) + 1
@@ -509,8 +509,8 @@ class SpeedLoopModel:
         return t, np.asarray(y, dtype=float).reshape(-1)
 
     def speed_pi(self, kp: float, ki: float):
-        """The design's :class:`~bldc_course.linear.SpeedPI` with other gains and their
-        exact margins (for :func:`bldc_course.linear.speed_loop` and friends).
+        """The design's :class:`~bldc_course.design.SpeedPI` with other gains and their
+        exact margins (for :func:`bldc_course.design.speed_loop` and friends).
 
         Parameters
         ----------
@@ -705,7 +705,7 @@ def refine_speed_pi(
         ``"six-step"`` or ``"foc"``.
     start : array_like, optional
         Starting gains ``[kp, ki]``; default the linear design
-        (:func:`bldc_course.linear.design_speed_pi`, 60 deg).
+        (:func:`bldc_course.design.design_speed_pi`, 60 deg).
     scenario : SpeedScenario, optional
         Default :class:`SpeedScenario` ().
     motor : MotorPars, optional

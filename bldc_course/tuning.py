@@ -418,7 +418,7 @@ class PositionPIDProblem(_PymooProblem):
         [kp (1/s), ki (1/s^2), kd (-)]; f1 (rad s), f2 (-), failed (bool), each (n,).
     bounds : PositionBounds or tuple
         Search box: an object with ``.as_arrays() -> (xl, xu)``
-        (:func:`bldc_course.linear.position_pid_bounds`) or a pair ``(xl, xu)``, each 3
+        (:func:`bldc_course.design.position_pid_bounds`) or a pair ``(xl, xu)``, each 3
         values in the order [kp (1/s), ki (1/s^2), kd (-)], ``xl < xu``.
 
     Attributes
@@ -726,7 +726,7 @@ def tune(
         kd (-)]; f1 (rad s), f2 (-), failed (bool) of shape (n,). Called once per
         generation, e.g. :func:`make_evaluator`.
     bounds : PositionBounds or tuple
-        Search box: :func:`bldc_course.linear.position_pid_bounds` or ``(xl, xu)``.
+        Search box: :func:`bldc_course.design.position_pid_bounds` or ``(xl, xu)``.
     pop_size : int
         Population size (>= 4; the paper uses 10). Odd sizes work (pymoo drops the
         surplus SBX child).

@@ -49,9 +49,10 @@ import numpy as np
 from IPython.display import display
 
 from bldc_course import QUICK, DrivePars, MotorPars, plots, stage1, widgets
-from bldc_course import linear as lin
 from bldc_course.control import pi_step
+from bldc_course.design import current_loop, design_current_pi, design_speed_pi
 from bldc_course.display import show_code, table
+from bldc_course.loops import loop_margins
 from bldc_course.simulate import default_gains, simulate_speed
 
 motor = MotorPars()  # the paper's motor (trapezoidal back-EMF)
@@ -104,10 +105,10 @@ show_code(pi_step.py_func)
 # the closed loop's bandwidth.
 
 # %%
-cur = lin.design_current_pi(motor, drive)
-L_i, T_i = lin.current_loop(motor, drive, cur)
-L_i0, T_i0 = lin.current_loop(motor, drive, cur, delay_samples=0)
-m_i, m_i0 = lin.loop_margins(L_i), lin.loop_margins(L_i0)
+cur = design_current_pi(motor, drive)
+L_i, T_i = current_loop(motor, drive, cur)
+L_i0, T_i0 = current_loop(motor, drive, cur, delay_samples=0)
+m_i, m_i0 = loop_margins(L_i), loop_margins(L_i0)
 table(
     ["current PI", "value"],
     [
@@ -548,7 +549,7 @@ if my_pm is None:
     print("Exercise not attempted yet: set my_pm above. Hint: design_speed_pi takes "
           "phase_margin_deg; compare a few values with ct.step_info.")  # fmt: skip
 else:
-    d_ex = lin.design_speed_pi(motor, drive, "six-step", phase_margin_deg=float(my_pm))
+    d_ex = design_speed_pi(motor, drive, "six-step", phase_margin_deg=float(my_pm))
     info_ex = ct.step_info(ct.feedback(models["six-step"].loop(d_ex.kp, d_ex.ki), 1))
     r_ex = simulate_speed("six-step", [d_ex.kp, d_ex.ki], speed_ref=ref_20_40,
                               load_torque=0.02, duration=0.016)  # fmt: skip

@@ -268,7 +268,7 @@ assert "A" not in kept and "D" not in kept
 # ## 5. The search box, from the linear analysis
 #
 # NSGA-II only searches where it is told to. `default_position_bounds` (in
-# `bldc_course.linear`) derives the box from the closed speed loop of the previous
+# `bldc_course.design`) derives the box from the closed speed loop of the previous
 # lecture, so that the outer loop stays a cascade: slower than the inner one.
 #
 # * Up to the speed bandwidth `w_s` the closed speed loop is `T_w ≈ 1` and the position

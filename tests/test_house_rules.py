@@ -16,7 +16,8 @@ import pytest
 
 MODULES = [
     "params", "plant", "inverter", "control", "simulate", "objectives", "trajectory",
-    "statespace", "linear", "tuning", "plots", "widgets", "stage1", "display",
+    "statespace", "linear",
+    "loops", "design", "checks", "tuning", "plots", "widgets", "stage1", "display",
 ]  # fmt: skip
 
 
@@ -44,7 +45,7 @@ def test_every_argument_is_documented(name, fn):
 #: Modules that hold physics or numerics: no plotting, no widgets.
 PHYSICS = [
     "params", "plant", "inverter", "control", "kernel", "_jit", "simulate", "objectives",
-    "trajectory", "statespace", "linear", "tuning", "stage1", "cli",
+    "trajectory", "statespace", "linear", "loops", "design", "checks", "tuning", "stage1", "cli",
 ]  # fmt: skip
 
 

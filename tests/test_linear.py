@@ -12,6 +12,7 @@ import control as ct
 import numpy as np
 import pytest
 
+from bldc_course import design, loops
 from bldc_course import linear as lin
 from bldc_course.params import DrivePars, MotorPars
 
@@ -23,12 +24,12 @@ OMEGA_NL = D.Vdc / (2 * M.ke + M.R * M.B / M.ke)  # no-load six-step speed, full
 
 @pytest.fixture(scope="module")
 def speed_pis():
-    return {s: lin.design_speed_pi(M, D, s) for s in ("six-step", "foc")}
+    return {s: design.design_speed_pi(M, D, s) for s in ("six-step", "foc")}
 
 
 @pytest.fixture(scope="module")
 def bounds(speed_pis):
-    return {s: lin.position_pid_bounds(M, D, s, speed_pi=speed_pis[s]) for s in speed_pis}
+    return {s: design.position_pid_bounds(M, D, s, speed_pi=speed_pis[s]) for s in speed_pis}
 
 
 # ------------------------------------------------------------------------------------
@@ -215,17 +216,17 @@ def test_closed_loop_bandwidth_discrete_first_order_exact():
     g2 = 10 ** (-3 / 10)  # |T|^2 at -3 dB
     cos_t = (1 + a * a - (1 - a) ** 2 / g2) / (2 * a)
     want = math.acos(cos_t) / TS / (2 * math.pi)
-    assert lin.closed_loop_bandwidth(T) == pytest.approx(want, rel=1e-6)
+    assert loops.closed_loop_bandwidth(T) == pytest.approx(want, rel=1e-6)
 
 
 def test_closed_loop_bandwidth_continuous_matches_control():
     T = ct.tf([50.0], [1.0, 50.0])
-    assert lin.closed_loop_bandwidth(T) == pytest.approx(ct.bandwidth(T) / (2 * math.pi))
+    assert loops.closed_loop_bandwidth(T) == pytest.approx(ct.bandwidth(T) / (2 * math.pi))
 
 
 def test_loop_margins_analytic_third_order():
     # L = 2/(s+1)^3: phase -180 deg at w = sqrt(3), |L| there = 2/8 -> GM = 4
-    m = lin.loop_margins(ct.tf([2.0], [1.0, 3.0, 3.0, 1.0]))
+    m = loops.loop_margins(ct.tf([2.0], [1.0, 3.0, 3.0, 1.0]))
     assert m["gain_margin"] == pytest.approx(4.0, rel=1e-6)
     assert m["gain_margin_db"] == pytest.approx(20 * math.log10(4.0), rel=1e-6)
     assert m["phase_crossover_hz"] == pytest.approx(math.sqrt(3) / (2 * math.pi), rel=1e-6)
@@ -235,7 +236,7 @@ def test_loop_margins_analytic_third_order():
 
 
 def test_discrete_pi_backward_law():
-    C = lin.discrete_pi(2.0, 300.0, TS)
+    C = loops.discrete_pi(2.0, 300.0, TS)
     # u[k] = kp e[k] + x[k], x[k] = x[k-1] + ki Ts e[k], on a unit step
     y = ct.forced_response(C, T=np.arange(5) * TS, U=np.ones(5)).outputs
     assert np.allclose(np.squeeze(y), 2.0 + 300.0 * TS * np.arange(1, 6))
@@ -245,18 +246,18 @@ def test_discrete_pi_backward_law():
 # Current loop
 # ------------------------------------------------------------------------------------
 def test_current_pi_cancels_the_rl_pole_and_meets_its_bandwidth():
-    pi = lin.design_current_pi(M, D)
+    pi = design.design_current_pi(M, D)
     assert pi.bandwidth_hz == pytest.approx(D.f_pwm / 20)
     assert pi.ki / pi.kp == pytest.approx(M.R / M.Ls, rel=1e-12)
     # the IMC design loop (continuous, no delay) is first order: -3 dB at f_bw
     T = ct.feedback(ct.tf([pi.kp, pi.ki], [1, 0]) * ct.tf([1], [M.Ls, M.R]), 1)
-    assert lin.closed_loop_bandwidth(T) == pytest.approx(pi.bandwidth_hz, rel=0.10)
+    assert loops.closed_loop_bandwidth(T) == pytest.approx(pi.bandwidth_hz, rel=0.10)
 
 
 def test_current_loop_with_delay_has_margin_and_is_stable():
-    pi = lin.design_current_pi(M, D)
-    L, T = lin.current_loop(M, D, pi)
-    m = lin.loop_margins(L)
+    pi = design.design_current_pi(M, D)
+    L, T = design.current_loop(M, D, pi)
+    m = loops.loop_margins(L)
     assert m["phase_margin_deg"] > 45.0
     assert m["phase_margin_deg"] == pytest.approx(pi.phase_margin_deg)
     assert np.max(np.abs(T.poles())) < 1.0
@@ -266,7 +267,7 @@ def test_current_loop_with_delay_has_margin_and_is_stable():
 
 def test_current_bandwidth_limit_refused():
     with pytest.raises(ValueError, match=r"bandwidth_hz = 4000"):
-        lin.design_current_pi(M, D, bandwidth_hz=4000.0)  # > f_pwm/6: PM would be < 0
+        design.design_current_pi(M, D, bandwidth_hz=4000.0)  # > f_pwm/6: PM would be < 0
 
 
 # ------------------------------------------------------------------------------------
@@ -277,14 +278,14 @@ def test_speed_pi_meets_phase_margin_on_discrete_loop_with_delay(scheme, speed_p
     pi = speed_pis[scheme]
     assert pi.kp > 0 and pi.ki > 0
     # rebuild the loop from the pieces, independently of the design's own TF
-    S = lin.speed_loop(M, D, pi)
+    S = design.speed_loop(M, D, pi)
     rho = np.sort(np.abs(S.poles()))
     assert rho[-1] == pytest.approx(1.0, abs=1e-12)  # the theta integrator, outside the loop
     assert rho[-2] < 1.0
-    P = lin.speed_plant(M, D, scheme, pi.current_pi, delay_samples=1)
+    P = design.speed_plant(M, D, scheme, pi.current_pi, delay_samples=1)
     Pw = ct.ss2tf(P[P.output_labels.index("omega"), 0]).minreal(1e-7)
-    L = lin.discrete_pi(pi.kp, pi.ki, TS) * Pw
-    m = lin.loop_margins(L)
+    L = loops.discrete_pi(pi.kp, pi.ki, TS) * Pw
+    m = loops.loop_margins(L)
     assert m["phase_margin_deg"] == pytest.approx(60.0, abs=2.0)
     assert m["gain_margin_db"] > 6.0
     # the same margins with the PI written out by hand (backward form, u[k] = kp e[k] +
@@ -297,7 +298,7 @@ def test_speed_pi_meets_phase_margin_on_discrete_loop_with_delay(scheme, speed_p
 
 
 def test_speed_pi_at_given_crossover():
-    pi = lin.design_speed_pi(M, D, "six-step", phase_margin_deg=50.0, crossover_hz=250.0)
+    pi = design.design_speed_pi(M, D, "six-step", phase_margin_deg=50.0, crossover_hz=250.0)
     assert pi.crossover_hz == pytest.approx(250.0, rel=1e-3)
     assert pi.phase_margin_deg == pytest.approx(50.0, abs=2.0)
 
@@ -305,18 +306,18 @@ def test_speed_pi_at_given_crossover():
 def test_speed_pi_maximises_integral_gain(speed_pis):
     pi = speed_pis["six-step"]
     for f in (0.8 * pi.crossover_hz, 1.2 * pi.crossover_hz):
-        other = lin.design_speed_pi(M, D, "six-step", crossover_hz=f)
+        other = design.design_speed_pi(M, D, "six-step", crossover_hz=f)
         assert other.ki < pi.ki
 
 
 def test_ignoring_the_delay_overstates_the_phase_margin(speed_pis):
     pi = speed_pis["six-step"]
-    P_true = lin.speed_plant(M, D, "six-step", delay_samples=1)
-    P_nodelay = lin.speed_plant(M, D, "six-step", delay_samples=0)
+    P_true = design.speed_plant(M, D, "six-step", delay_samples=1)
+    P_nodelay = design.speed_plant(M, D, "six-step", delay_samples=0)
 
     def pm(P, kp, ki):
         G = ct.ss2tf(P[P.output_labels.index("omega"), 0]).minreal(1e-7)
-        return lin.loop_margins(lin.discrete_pi(kp, ki, TS) * G)
+        return loops.loop_margins(loops.discrete_pi(kp, ki, TS) * G)
 
     with_d, without = pm(P_true, pi.kp, pi.ki), pm(P_nodelay, pi.kp, pi.ki)
     # same gains, same |L|: the delay costs exactly w_c Ts of phase at the crossover
@@ -324,7 +325,7 @@ def test_ignoring_the_delay_overstates_the_phase_margin(speed_pis):
     lag = 360.0 * with_d["gain_crossover_hz"] * TS
     assert without["phase_margin_deg"] - with_d["phase_margin_deg"] == pytest.approx(lag, rel=1e-4)
     # a design that forgets the delay promises 60 deg and delivers far less
-    naive = lin.design_speed_pi(M, D, "six-step", delay_samples=0)
+    naive = design.design_speed_pi(M, D, "six-step", delay_samples=0)
     assert naive.phase_margin_deg == pytest.approx(60.0, abs=0.5)
     assert pm(P_true, naive.kp, naive.ki)["phase_margin_deg"] < 55.0
 
@@ -338,14 +339,14 @@ def test_position_bounds_keep_positive_margins(scheme, speed_pis, bounds):
     kp = b.kp[1]
     for ki in (0.0, b.ki[1]):
         for kd in (0.0, b.kd[1]):
-            loop = lin.position_loop(
+            loop = design.position_loop(
                 M, D, scheme, kp=kp, ki=ki, kd=kd, Tf=b.Tf, speed_pi=speed_pis[scheme]
             )
             assert loop.stable, (ki, kd, loop.max_pole)
             assert loop.margins["gain_margin"] > 1.0
             assert loop.margins["phase_margin_deg"] > 0.0
     # the P loop crosses over where the bound put it, a third of the speed bandwidth
-    p_only = lin.position_loop(M, D, scheme, kp=kp, Tf=b.Tf, speed_pi=speed_pis[scheme])
+    p_only = design.position_loop(M, D, scheme, kp=kp, Tf=b.Tf, speed_pi=speed_pis[scheme])
     assert p_only.margins["gain_crossover_hz"] == pytest.approx(b.crossover_hz, rel=1e-3)
     assert b.crossover_hz == pytest.approx(b.speed_bandwidth_hz / 3, rel=1e-9)
     assert b.ki[1] == pytest.approx(b.kp[1] * 2 * math.pi * b.crossover_hz / 4, rel=1e-9)
@@ -355,7 +356,7 @@ def test_position_bounds_keep_positive_margins(scheme, speed_pis, bounds):
 def test_position_crossover_at_speed_bandwidth_loses_the_margin(scheme, speed_pis, bounds):
     # the reason for the ratio: kp three times larger leaves (almost) no phase margin
     b = bounds[scheme]
-    loop = lin.position_loop(M, D, scheme, kp=3 * b.kp[1], Tf=b.Tf, speed_pi=speed_pis[scheme])
+    loop = design.position_loop(M, D, scheme, kp=3 * b.kp[1], Tf=b.Tf, speed_pi=speed_pis[scheme])
     assert (not loop.stable) or loop.margins["phase_margin_deg"] < 10.0
 
 
@@ -366,8 +367,8 @@ def test_position_derivative_bound_uses_speed_loop_peak(bounds):
     of `ratio` alone, or one scaled wrong, fails."""
 
     for s, b in bounds.items():
-        _S, P, _Tw = lin._position_plant(M, D, b.speed_pi)
-        _c, Cd = lin._pid_parts(0.0, 0.0, 1.0, b.Tf, D.T_pwm)
+        _S, P, _Tw = design._position_plant(M, D, b.speed_pi)
+        _c, Cd = design._pid_parts(0.0, 0.0, 1.0, b.Tf, D.T_pwm)
         w = np.logspace(-1, math.log10(math.pi / D.T_pwm) - 1e-6, 6000)
         mag = np.abs(np.asarray(ct.frequency_response(Cd * P, w).complex).ravel())
         assert b.kd[1] * mag.max() == pytest.approx(b.ratio, rel=1e-3), s
@@ -377,9 +378,10 @@ def test_position_derivative_bound_uses_speed_loop_peak(bounds):
 # ------------------------------------------------------------------------------------
 # House rules
 # ------------------------------------------------------------------------------------
-def test_every_public_argument_is_documented():
-    for name in lin.__all__:
-        obj = getattr(lin, name)
+@pytest.mark.parametrize("mod", [lin, loops, design], ids=lambda m: m.__name__)
+def test_every_public_argument_is_documented(mod):
+    for name in mod.__all__:
+        obj = getattr(mod, name)
         if not callable(obj) or isinstance(obj, type):
             continue
         doc = inspect.getdoc(obj) or ""

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bldc_course import linear as lin
+from bldc_course import design
 from bldc_course import stage1 as s1
 
 # a short scenario: one step without load, a load step, one step under load (14 ms)
@@ -104,7 +104,7 @@ def test_objective_penalises_overshoot_and_failure():
 
 
 def test_evaluate_batch_equals_single():
-    d = lin.design_speed_pi()
+    d = design.design_speed_pi()
     G = np.array([[d.kp, d.ki], [2 * d.kp, d.ki]])
     J, met, res = s1.evaluate_speed_pi("six-step", G, SHORT)
     J1, met1, _ = s1.evaluate_speed_pi("six-step", G[1], SHORT)
