@@ -81,7 +81,7 @@ def test_terminal_voltages_six_step_and_foc(six_step):
 
 
 def test_floating_phase_is_neither_high_nor_low(six_step):
-    fl = plots._floating_phase(six_step)
+    fl = plots.motor._floating_phase(six_step)
     s = six_step.sector.astype(int)
     assert np.all(fl != np.asarray(HIGH)[s]) and np.all(fl != np.asarray(LOW)[s])
 

@@ -132,7 +132,7 @@ def test_low_band_is_an_ideal_low_pass():
     fs, n = 1e4, 4000
     t = np.arange(n) / fs
     x = 1.0 + np.sin(2 * np.pi * 10 * t) + 0.3 * np.sin(2 * np.pi * 1000 * t)
-    low = plots._low_band(x, fs, 50.0)
+    low = plots.fronts._low_band(x, fs, 50.0)
     np.testing.assert_allclose(low, 1.0 + np.sin(2 * np.pi * 10 * t), atol=1e-9)
 
 
