@@ -19,13 +19,12 @@ that row's result is NaN, which :func:`safe_objectives` then penalises.
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 
 import numpy as np
 
-from ._jit import jit, jit_plain
+from ._jit import jit
 
 __all__ = [
     "torque_band_energies",
@@ -37,6 +36,9 @@ __all__ = [
     "thd",
     "torque_distortion",
     "check_cutoff",
+    "iae_rows",
+    "f2_rows",
+    "low_band_top",
     "safe_objectives",
     "ripple_ratio",
 ]
@@ -145,18 +147,32 @@ def iae(t, reference, measured):
             f"reference has {r.shape[0]} rows and measured {m.shape[0]}: must be equal "
             "(or give a 1-D reference shared by all rows)"
         )
-    out = _iae_rows(dt, np.atleast_2d(r), np.atleast_2d(m))
+    out = iae_rows(dt, np.atleast_2d(r), np.atleast_2d(m))
     if r.ndim == 1 and m.ndim == 1:
         return float(out[0])
     return out
 
 
 @jit
-def _iae_rows(dt, r, m):
-    """The integral of |r - m| per row over intervals ``dt`` (n - 1,), with the error
-    linear between samples; ``r`` has one row (shared) or as many as ``m`` (k, n).
-    Compiled: one pass instead of a dozen array operations, and no error array. No
-    checks: :func:`iae` makes them, and the simulation calls this on its own samples."""
+def iae_rows(dt, r, m):
+    """The integral of ``|r - m|`` per row: the computation of :func:`iae`, without its
+    checks (the simulation calls it on its own samples). Compiled: one pass, no error
+    array.
+
+    Parameters
+    ----------
+    dt : numpy.ndarray, shape (n - 1,)
+        Sample intervals (s).
+    r : numpy.ndarray, shape (1, n) or (k, n)
+        Reference (rad), one row shared or one per row of ``m``.
+    m : numpy.ndarray, shape (k, n)
+        Measured value (rad).
+
+    Returns
+    -------
+    numpy.ndarray, shape (k,)
+        The integral (rad s), with the error linear between samples.
+    """
     k = max(r.shape[0], m.shape[0])
     out = np.empty(k)
     for j in range(k):
@@ -393,298 +409,93 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
     x = _signal("torque", torque, finite=False)
     n = x.shape[-1]
     f_cut, fs = check_cutoff(f_cut, fs, n)
-    k_cut = _low_band_top(f_cut, fs, n)
-    with np.errstate(invalid="ignore", over="ignore"):
-        if torque_sq is None:
-            xc = x - np.mean(x, axis=-1, keepdims=True)
-            total = np.sum(x * x, axis=-1) / fs  # with DC: the scale of rounding
-            E = _bin_energies(xc, n, fs)
-            e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
-            e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
-            out = _f2_of(e_low, e_high, total)
-        else:
-            sq = np.asarray(torque_sq, dtype=float)
-            if sq.shape != x.shape:
-                raise ValueError(
-                    f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
-                )
-            s_x2, s_xc2, s_var, bad, xc = _bin_sums(x.reshape(-1, n), sq.reshape(-1, n))
-            _refuse_bad_bins(bad, x, sq)
-            out = _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var).reshape(x.shape[:-1])
-    if out.ndim == 0:
-        return float(out)
-    return out
+    sq = None
+    if torque_sq is not None:
+        sq = np.asarray(torque_sq, dtype=float)
+        if sq.shape != x.shape:
+            raise ValueError(
+                f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
+            )
+        with np.errstate(invalid="ignore", over="ignore"):
+            bad = sq - x * x < -1e-9 * np.maximum(np.abs(sq), x * x)
+        if np.any(bad):
+            i = np.unravel_index(int(np.argmax(bad)), bad.shape)
+            raise ValueError(
+                f"torque_sq{list(i)} = {sq[i]!r} < torque{list(i)}**2 = {x[i] ** 2!r}: a bin "
+                "mean of torque^2 cannot be below the square of the bin mean"
+            )
+        sq = np.atleast_2d(sq)
+    out = f2_rows(np.atleast_2d(x), sq, fs, low_band_top(f_cut, fs, n))
+    return float(out[0]) if x.ndim == 1 else out
 
 
-def _low_band_top(f_cut, fs, n):
-    """Highest DFT bin index (-) in the low band ``0 < f <= f_cut`` (Hz) of an n-sample
-    record at rate fs (Hz)."""
+def low_band_top(f_cut, fs, n):
+    """Highest DFT bin index (-) in the low band ``0 < f <= f_cut`` of a record.
+
+    Parameters
+    ----------
+    f_cut : float
+        Cutoff (Hz).
+    fs : float
+        Sample rate (Hz).
+    n : int
+        Number of samples of the record.
+    """
     return math.floor(f_cut * n / fs + 1e-9)
 
 
-def _f2_of(e_low, e_high, total):
-    """f2 from the low- and high-band energies and the record's total energy (with DC,
-    the scale of rounding; N^2 m^2 s), arrays of one shape: the penalty for a silent
-    record, NaN for a non-finite one (see :func:`torque_distortion`)."""
-    shape = np.shape(total)
-    return _f2_rows(np.ravel(e_low), np.ravel(e_high), np.ravel(total)).reshape(shape)
+def f2_rows(x, sq, fs, k_cut):
+    """f2 per row: the computation of :func:`torque_distortion`, without its checks.
 
+    The simulation calls it on its own samples (the cutoff checked before the run), the
+    public function after checking its arguments: one implementation for both.
 
-@jit_plain
-def _f2_rows(e_low, e_high, total):
-    """:func:`_f2_of` of 1-D arrays, compiled (one call instead of seven numpy operations;
-    the same IEEE arithmetic: a square root and a division)."""
-    out = np.empty(total.shape[0])
-    for j in range(total.shape[0]):
-        t = total[j]
-        if not math.isfinite(t):
-            out[j] = np.nan
-        elif e_low[j] <= _REL_ENERGY_FLOOR * t:  # silent: no motion to measure against
-            out[j] = PENALTY_THD
-        else:
-            r = math.sqrt(e_high[j] / e_low[j])
-            out[j] = r if (r < PENALTY_THD or r != r) else PENALTY_THD  # np.minimum's NaN
-    return out
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (k, n)
+        Bin means of the torque (N m), one row per candidate.
+    sq : numpy.ndarray, shape (k, n) or None
+        Bin means of torque^2 (N^2 m^2), or None to split the series as sampled.
+    fs : float
+        Bin rate (Hz).
+    k_cut : int
+        Highest DFT bin of the low band (:func:`low_band_top`).
 
-
-def _closed_loop_objectives(dt, r, m, x, sq, fs, k_cut, fail):
-    """The objectives per row of a simulation's own samples, ``(f1, f2, failed, final)``:
-    :func:`iae` of ``r`` and ``m`` (rad) over the steps ``dt`` (s) and
-    :func:`torque_distortion` of the bin means ``x`` with ``torque_sq=sq`` at rate ``fs``
-    (Hz), low band up to bin ``k_cut``, then :func:`safe_objectives` with ``ok = fail <=
-    0`` (the kernel's failure flags), and the final error ``|r - m|`` at the last sample
-    (rad, ``PENALTY_IAE`` where failed). Without the argument checks (the simulation calls
-    this on its own samples, the cutoff checked before the run): the same arithmetic as
-    the public functions, to the bit, in two compiled calls and one FFT (row views of the
-    kernel's output taken as they are: no copies; after the kernel every numpy operation
-    runs with cold caches, so fewer of them is what counts)."""
+    Returns
+    -------
+    numpy.ndarray, shape (k,)
+        f2 (-) per row; NaN for a non-finite row, :data:`PENALTY_THD` for a silent one.
+    """
     n = x.shape[-1]
-    f1, s_x2, s_xc2, s_var, bad, xc, any_bad = _closed_loop_sums(dt, r, m, x, sq)
-    if any_bad:  # a Python bool: no array operation on the path that never raises
-        _refuse_bad_bins(bad, x, sq)
-    X = np.fft.rfft(xc, axis=-1)
-    return _closed_loop_finish(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var,
-                               f1, fail, r, m)  # fmt: skip
-
-
-@jit_plain
-def _closed_loop_finish(X, n, fs, k_cut, box, s_x2, s_xc2, s_var, f1, fail, r, m):
-    """f2 per row (:func:`_f2_binned_rows`), :func:`_safe_rows` with ``ok = fail <= 0``,
-    and the final error ``|r[-1] - m[-1]|`` (``PENALTY_IAE`` where failed), in one call."""
-    f2 = _f2_binned_rows(X, n, fs, k_cut, box, s_x2, s_xc2, s_var)
-    k = f1.shape[0]
-    ok = np.empty(k, dtype=np.bool_)
-    for j in range(k):
-        ok[j] = fail[j] <= 0.0
-    F1, F2, failed = _safe_rows(f1, f2, ok)
-    final = np.empty(k)
-    last = m.shape[-1] - 1
-    for j in range(k):
-        jr = j if r.shape[0] > 1 else 0
-        final[j] = PENALTY_IAE if failed[j] else abs(r[jr, last] - m[j, last])
-    return F1, F2, failed, final
-
-
-def _binned_f2(xc, n, fs, k_cut, s_x2, s_xc2, s_var):
-    """f2 (-) per row of the centred bin means ``xc`` (k, n) and the sums of
-    :func:`_bin_sums`, at rate ``fs`` (Hz), low band up to bin ``k_cut``: the
-    ``torque_sq`` branch of :func:`torque_distortion`, for it and for the simulation. Only
-    the low band is taken from the spectrum; the high band is the rest of the AC energy."""
-    X = np.fft.rfft(xc, axis=-1)
-    return _f2_binned_rows(X, n, fs, k_cut, _box_response(n, k_cut), s_x2, s_xc2, s_var)
-
-
-@jit
-def _closed_loop_sums(dt, r, m, x, sq):
-    """:func:`_iae_rows` ``(dt, r, m)`` and :func:`_bin_sums` ``(x, sq)`` in one call, and
-    whether any row has a bad bin."""
-    f1 = _iae_rows(dt, r, m)
-    s_x2, s_xc2, s_var, bad, xc = _bin_sums(x, sq)
-    any_bad = False
-    for j in range(bad.shape[0]):
-        any_bad = any_bad or bad[j] >= 0
-    return f1, s_x2, s_xc2, s_var, bad, xc, any_bad
-
-
-@jit_plain
-def _f2_binned_rows(X, n, fs, k_cut, box, s_x2, s_xc2, s_var):
-    """f2 per row from the spectrum of the centred bin means and the sums of
-    :func:`_bin_sums`: :func:`_band_split`, then :func:`_f2_rows`, in one call."""
-    e_low, e_high, total = _band_split(X, n, fs, k_cut, box, s_x2, s_xc2, s_var)
-    return _f2_rows(e_low, e_high, total)
-
-
-def _refuse_bad_bins(bad, x, sq):
-    """Raise, naming the first bin of :func:`_bin_sums`' ``bad`` (one index per row, -1
-    for none) where the bin mean of torque^2 ``sq`` is below the square of ``x``."""
-    if np.any(bad >= 0):
-        n = x.shape[-1]
-        j = int(np.argmax(bad >= 0))
-        idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
-        raise ValueError(
-            f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
-            f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
-            "square of the bin mean"
-        )
-
-
-@jit_plain
-def _band_split(X, n, fs, k_cut, box, s_x2, s_xc2, s_var):
-    """``(e_low, e_high, total)`` (N^2 m^2 s) per row from the spectrum ``X`` (k, n//2 + 1)
-    of the centred bin means and the sums of :func:`_bin_sums`, at rate ``fs`` (Hz), low
-    band 1..``k_cut`` divided by the box response ``box``. Only the low band is needed:
-    the high band is the rest of the AC energy, the intra-bin energy included.
-
-    Compiled without FMA contraction and with numpy's pairwise sum, it repeats the numpy
-    expressions it replaced to the bit (``2 |X_k|^2 / (n fs) / box_k`` summed, then the
-    sums over fs) in one call instead of a dozen array operations (tested)."""
-    k = X.shape[0]
-    e_low = np.empty(k)
-    e_high = np.empty(k)
-    total = np.empty(k)
-    terms = np.empty(k_cut)
-    nfs = n * fs
-    for j in range(k):
-        for b in range(k_cut):
-            z = X[j, b + 1]
-            terms[b] = 2.0 * (z.real * z.real + z.imag * z.imag) / nfs / box[b]
-        lo = _pairwise_sum(terms, 0, k_cut)
-        intra = s_var[j] / fs
-        total[j] = s_x2[j] / fs + intra  # with DC: the scale of rounding
-        d = (s_xc2[j] / fs + intra) - lo
-        e_low[j] = lo
-        e_high[j] = d if (d >= 0.0 or d != d) else 0.0  # as np.maximum(d, 0.0): NaN stays
-    return e_low, e_high, total
-
-
-@jit_plain
-def _pairwise_block(a, lo, n):
-    """``a[lo:lo + n].sum()`` for n <= 128 in numpy's order: eight running sums, then the
-    rest one by one (fewer than eight: one by one from -0.0)."""
-    if n < 8:
-        res = -0.0
-        for i in range(lo, lo + n):
-            res += a[i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    while i < n - n % 8:
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@jit_plain
-def _pairwise_sum(a, lo, n):
-    """``a[lo:lo + n].sum()`` added in numpy's order, so the result is numpy's to the bit:
-    its pairwise summation halves the range (to a multiple of 8) down to blocks of at most
-    128. The recursion runs on an explicit stack: numba cannot cache a recursive function."""
-    if n <= 128:
-        return _pairwise_block(a, lo, n)
-    los = np.empty(64, dtype=np.int64)
-    ns = np.empty(64, dtype=np.int64)
-    stage = np.empty(64, dtype=np.int64)  # 0: left half next, 1: right half, 2: add
-    left = np.empty(64)
-    top = 0
-    los[0], ns[0], stage[0] = lo, n, 0
-    ret = 0.0
-    while True:
-        m = ns[top]
-        half = m // 2
-        half -= half % 8
-        if m <= 128:
-            ret = _pairwise_block(a, los[top], m)
-            top -= 1
-        elif stage[top] == 0:
-            stage[top] = 1
-            los[top + 1], ns[top + 1], stage[top + 1] = los[top], half, 0
-            top += 1
-            continue
-        elif stage[top] == 1:
-            left[top] = ret
-            stage[top] = 2
-            los[top + 1], ns[top + 1], stage[top + 1] = los[top] + half, m - half, 0
-            top += 1
-            continue
+    with np.errstate(invalid="ignore", over="ignore"):
+        xc = x - np.mean(x, axis=-1, keepdims=True)
+        E = _bin_energies(xc, n, fs)  # N^2 m^2 s per bin
+        total = np.sum(x * x, axis=-1) / fs  # with DC: the scale of rounding
+        if sq is None:
+            e_low = np.sum(E[..., 1 : k_cut + 1], axis=-1)
+            e_high = np.sum(E[..., k_cut + 1 :], axis=-1)
         else:
-            ret = left[top] + ret
-            top -= 1
-        if top < 0:
-            return ret
+            # the bin average hides sinc(f/fs)^2 of each slow component: give it back to
+            # the low band; the high band is the rest of the exact AC energy
+            box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2
+            e_low = np.sum(E[..., 1 : k_cut + 1] / box, axis=-1)
+            intra = np.sum(np.maximum(sq - x * x, 0.0), axis=-1) / fs
+            total = total + intra
+            e_high = np.maximum(np.sum(xc * xc, axis=-1) / fs + intra - e_low, 0.0)
+        silent = e_low <= _REL_ENERGY_FLOOR * total  # no motion to measure against
+        f2 = np.minimum(np.sqrt(e_high / np.where(silent, 1.0, e_low)), PENALTY_THD)
+    return np.where(np.isfinite(total), np.where(silent, PENALTY_THD, f2), np.nan)
 
 
-def _bin_energies(xc, n, fs, n_bins=None):
+def _bin_energies(xc, n, fs):
     """One-sided energy per DFT bin (N^2 m^2 s) of the rows of ``xc``, scaled by Parseval so
-    that the bins add up to ``sum(xc^2) / fs``; only the first ``n_bins`` when given."""
+    that the bins add up to ``sum(xc^2) / fs``."""
     X = np.fft.rfft(xc, axis=-1)
-    n_all = X.shape[-1]
-    if n_bins is not None:
-        X = X[..., :n_bins]
     w = np.full(X.shape[-1], 2.0)
     w[0] = 1.0
-    if n % 2 == 0 and X.shape[-1] == n_all:
+    if n % 2 == 0:
         w[-1] = 1.0
     return w * (X.real**2 + X.imag**2) / (n * fs)
-
-
-@functools.lru_cache(maxsize=32)
-def _box_response(n, k_cut):
-    """``|H(f_k)|^2 = sinc(k / n)^2`` (-) of the bin mean for bins k = 1 .. k_cut of an
-    n-sample record; kept: a tuning run asks for the same few thousands of times."""
-    box = np.sinc(np.arange(1, k_cut + 1) / n) ** 2
-    box.flags.writeable = False
-    return box
-
-
-@jit
-def _bin_sums(x, sq):
-    """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n):
-    ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
-    energy times fs), the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
-    the larger (-1 if none), and ``x - mean`` (k, n) for the spectrum. Compiled: two
-    passes instead of a dozen array operations."""
-    k, n = x.shape
-    xc = np.empty((k, n))
-    s_x2 = np.empty(k)
-    s_xc2 = np.empty(k)
-    s_var = np.empty(k)
-    bad = np.full(k, -1, dtype=np.int64)
-    for j in range(k):
-        sx = 0.0
-        sxx = 0.0
-        sv = 0.0
-        for i in range(n):
-            xi = x[j, i]
-            x2 = xi * xi
-            sx += xi
-            sxx += x2
-            var = sq[j, i] - x2
-            if var < -1e-9 * max(abs(sq[j, i]), x2) and bad[j] < 0:
-                bad[j] = i
-            if var > 0.0:
-                sv += var
-        m = sx / n
-        sc = 0.0
-        for i in range(n):
-            d = x[j, i] - m
-            xc[j, i] = d
-            sc += d * d
-        s_x2[j] = sxx
-        s_xc2[j] = sc
-        s_var[j] = sv
-    return s_x2, s_xc2, s_var, bad, xc
 
 
 # --- failed candidates ------------------------------------------------------------------
@@ -720,31 +531,14 @@ def safe_objectives(f1, f2, ok=None):
     failed : numpy.ndarray of bool
         True for a failed candidate. All three share the broadcast shape of the inputs.
     """
-    a = np.asarray(f1, dtype=float)
-    b = np.asarray(f2, dtype=float)
-    o = np.asarray(True if ok is None else ok, dtype=bool)
-    if a.ndim == 1 and a.shape == b.shape == o.shape:  # one value per candidate
-        return _safe_rows(a, b, o)
-    a, b, o = np.broadcast_arrays(a, b, o)
-    F1, F2, failed = _safe_rows(a.ravel(), b.ravel(), o.ravel())
-    return F1.reshape(a.shape), F2.reshape(a.shape), failed.reshape(a.shape)
-
-
-@jit_plain
-def _safe_rows(a, b, ok):
-    """:func:`safe_objectives` of 1-D arrays of one length, compiled (one call instead of
-    a dozen operations on arrays of a few elements)."""
-    n = a.shape[0]
-    F1 = np.empty(n)
-    F2 = np.empty(n)
-    failed = np.empty(n, dtype=np.bool_)
-    for j in range(n):
-        # sane: in [0, penalty); a NaN fails every comparison and an inf one of them
-        sane = ok[j] and 0.0 <= a[j] < PENALTY_IAE and 0.0 <= b[j] < PENALTY_THD
-        failed[j] = not sane
-        F1[j] = a[j] if sane else PENALTY_IAE
-        F2[j] = b[j] if sane else PENALTY_THD
-    return F1, F2, failed
+    a, b, o = np.broadcast_arrays(
+        np.asarray(f1, dtype=float), np.asarray(f2, dtype=float),
+        np.asarray(True if ok is None else ok, dtype=bool),
+    )  # fmt: skip
+    # sane: in [0, penalty); NaN fails every comparison, inf one of them
+    with np.errstate(invalid="ignore"):
+        sane = o & (a >= 0.0) & (a < PENALTY_IAE) & (b >= 0.0) & (b < PENALTY_THD)
+    return np.where(sane, a, PENALTY_IAE), np.where(sane, b, PENALTY_THD), ~sane
 
 
 # --- open-loop ripple -------------------------------------------------------------------

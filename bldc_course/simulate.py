@@ -963,17 +963,15 @@ def simulate(
         "gains_source": dflt["source"],
     }
     res = make_result(P, out, en, st, n_out, single=single, settings=settings)
-    # the objectives from the batch-shaped samples (views of out)
-    # obj.iae, obj.torque_distortion and obj.safe_objectives without their argument checks
-    # (the samples are this function's own, the cutoff was checked above): the same
-    # arithmetic, to the bit. A non-finite end makes the IAE's last trapezoid, and so f1,
-    # non-finite: failed
-    with np.errstate(all="ignore"):
-        f1, f2, failed, final = obj._closed_loop_objectives(
-            _time_axis(n_out, float(P[K.P_DTOUT]))[1], out[:, K.CH_REF], out[:, K.CH_TH],
-            out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
-            st[:, K.S_FAIL],
-        )  # fmt: skip
+    # the objectives of the batch-shaped samples: the cores of obj.iae and
+    # obj.torque_distortion (their arguments are this function's own samples, the cutoff
+    # was checked above); a non-finite end makes f1 non-finite: failed
+    ref_s, th_s = out[:, K.CH_REF], out[:, K.CH_TH]
+    f1 = obj.iae_rows(np.diff(res.t), ref_s, th_s)
+    f2 = obj.f2_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], fs,
+                     obj.low_band_top(fc, fs, n_out - 1))  # fmt: skip
+    f1, f2, failed = obj.safe_objectives(f1, f2, st[:, K.S_FAIL] <= 0)
+    final = np.where(failed, obj.PENALTY_IAE, np.abs(ref_s[:, -1] - th_s[:, -1]))
     res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
     if single:
         res.objectives = {k: v[0] for k, v in res.objectives.items()}

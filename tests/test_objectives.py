@@ -207,27 +207,6 @@ def bin_integrals(c, f0, B, fs, n):
     return c * mean_sin, c**2 * mean_sin2 + 2 * c * B * sn * K + B**2 / 3
 
 
-@pytest.mark.parametrize("n, k_cut", [(6000, 30), (997, 1), (4000, 7), (20000, 300)])
-def test_band_split_repeats_the_numpy_expressions_to_the_bit(n, k_cut):
-    """The compiled band split of the binned f2 gives what the numpy expressions it
-    replaced give, bit for bit (no FMA, numpy's pairwise sum, also past 128 bins)."""
-    from bldc_course.objectives import _band_split, _bin_energies, _bin_sums, _box_response
-
-    rng = np.random.default_rng(n)
-    fs = 1e4
-    x = 1e-3 * rng.standard_normal((3, n)) + 0.02
-    sq = x * x + 1e-8 * rng.random((3, n))
-    s_x2, s_xc2, s_var, _, xc = _bin_sums(x, sq)
-    intra = s_var / fs
-    E = _bin_energies(xc, n, fs, k_cut + 1)
-    e_low = np.sum(E[..., 1 : k_cut + 1] / _box_response(n, k_cut), axis=-1)
-    e_high = np.maximum(s_xc2 / fs + intra - e_low, 0.0)
-    got = _band_split(np.fft.rfft(xc, axis=-1), n, fs, k_cut, _box_response(n, k_cut),
-                      s_x2, s_xc2, s_var)  # fmt: skip
-    for a, b in zip(got, (e_low, e_high, s_x2 / fs + intra), strict=True):
-        np.testing.assert_array_equal(a, b)
-
-
 @pytest.mark.parametrize("fs", [1000.0, 4000.0])
 def test_f2_of_ripple_hidden_in_bins_is_exact_and_rate_independent(fs):
     # continuous truth: a 5 Hz sine (demand) and a triangle ripple at fs (ripple)
