@@ -321,9 +321,13 @@ def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
     out = np.empty((nc, K.N_CH, n_out))
     en = np.zeros((nc, K.N_E))
     st = np.zeros((nc, K.N_S))
-    # one compiled path for every batch size, so a row of a batch equals the same gains
-    # simulated alone to the bit
-    K.run_batch(P, cpar, gains, TL, ref, out, en, st)
+    if nc == 1:
+        # one candidate: run_batch's body without its thread pool, whose start-up and
+        # scheduling cost a single call more than the simulation when the machine is busy;
+        # the same compiled run_one, so the row equals a batch's to the bit
+        K.run_one(P, cpar, gains[0], TL, ref, out[0], en[0], st[0])
+    else:
+        K.run_batch(P, cpar, gains, TL, ref, out, en, st)
     return out, en, st
 
 
