@@ -170,7 +170,7 @@ def bench_closed_loop(results):
         results[f"closed loop {scheme} switching, 1 cand, 1 core"] = per_sim_second(t, dur)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for scheme in ("six-step", "foc"):
-        from bldc_course.simulate import default_gains
+        from bldc_course.defaults import default_gains
 
         g = np.repeat(np.atleast_2d(default_gains(scheme)["position"]), 10, axis=0)
         g = g * np.linspace(0.8, 1.2, 10)[:, None]
@@ -188,7 +188,7 @@ def bench_widget_redraw(results, moves=REDRAW_MOVES):
     panel's ``timing`` parts; the first draw (a warm-up) is not counted."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     from bldc_course import widgets
-    from bldc_course.simulate import default_gains
+    from bldc_course.defaults import default_gains
 
     g0 = np.array(default_gains("six-step")["speed"])
     sink = io.StringIO()  # outside a kernel, display() prints the figure's repr
@@ -231,7 +231,7 @@ def figure(k, v):
 
 def bench_tuning(results):
     """Both schemes at the paper's settings: pop 10, 30 generations, default trajectory."""
-    from bldc_course.simulate import default_position_bounds
+    from bldc_course.defaults import default_position_bounds
     from bldc_course.tuning import make_evaluator, tune
 
     t0 = time.perf_counter()

@@ -8,6 +8,7 @@ statespace, tuning) never import matplotlib or ipywidgets; ``plots`` and ``widge
 
 import os
 
+from .defaults import default_gains, default_position_bounds
 from .params import (
     TABLE_I,
     DrivePars,
@@ -21,8 +22,6 @@ from .params import (
 from .simulate import (
     LoopCfg,
     Result,
-    default_gains,
-    default_position_bounds,
     default_trajectory,
     run_open_loop,
     simulate,

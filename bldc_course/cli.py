@@ -176,7 +176,7 @@ def _tune(a) -> int:
         raise ParameterError(
             f"--out {out}: the folder exists and is not empty; pass --overwrite to replace it"
         )
-    from .simulate import default_position_bounds
+    from .defaults import default_position_bounds
 
     ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter))
     run = tune(
@@ -193,15 +193,15 @@ def _tune(a) -> int:
 
 
 def _design(a) -> int:
-    from . import stage1
+    from . import defaults, stage1
 
     def note(line):
         print(line, file=sys.stderr, flush=True)
 
     refined = stage1.refine_speed_defaults(progress=None if a.no_progress else note)
     gains = {s: r.gains for s, r in refined.items()}
-    cmp = stage1.compare_speed_defaults(gains, a.defaults)
-    path = stage1._defaults_path(a.defaults)
+    cmp = defaults.compare_speed_defaults(gains, a.defaults)
+    path = defaults.defaults_path(a.defaults)
     units = {"six-step": ("duty s/rad", "duty/rad"), "foc": ("A s/rad", "A/rad")}
     print(f"{'scheme':9s} {'gain':4s} {'shipped':>22s} {'refined':>22s} {'rel. diff':>9s}  unit")
     for s, c in cmp.items():
@@ -215,7 +215,7 @@ def _design(a) -> int:
               f"x {r.gains[1] / r.start[1]:.2f} (ki); linear loop PM "
               f"{m['phase_margin_deg']:.1f} deg, GM {m['gain_margin_db']:.1f} dB; objective "
               f"{1e3 * r.J_start:.3f} -> {1e3 * r.J:.3f} ms")  # fmt: skip
-    rtol = stage1.DEFAULTS_RTOL
+    rtol = defaults.DEFAULTS_RTOL
     same = [s for s, c in cmp.items() if c["agree"]]
     if same:
         print(f"{', '.join(same)}: agree with {path} within rtol {rtol:g} (the last-digit "
@@ -225,8 +225,8 @@ def _design(a) -> int:
     if not a.write:
         print(f"nothing written: pass --write to store the refined gains in {path}")
         return 0
-    info = stage1.save_speed_defaults(
-        gains, path, source=stage1.DEFAULTS_SOURCE, overwrite=True, rtol=rtol
+    info = defaults.save_speed_defaults(
+        gains, path, source=defaults.DEFAULTS_SOURCE, overwrite=True, rtol=rtol
     )
     for s, c in info["changed"].items():
         print(f"wrote {info['path']}: {s} speed gains {c['old']} -> {c['new']}")

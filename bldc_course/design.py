@@ -9,13 +9,13 @@ Built on :mod:`bldc_course.linear` (the averaged plants) and :mod:`bldc_course.l
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import control as ct
 import numpy as np
 import scipy.optimize
 
-from .checks import check_positive, check_range, check_scheme
+from .checks import check_range, check_scheme
 from .linear import (
     foc_nlsys,
     linearise,
@@ -23,7 +23,6 @@ from .linear import (
     six_step_nlsys,
 )
 from .loops import (
-    NYQ,
     PI_METHODS,
     closed_loop_bandwidth,
     delay,
@@ -31,7 +30,6 @@ from .loops import (
     discrete_pi,
     freqresp,
     loop_margins,
-    max_abs_pole,
     ss2tf,
     tf2ss,
 )
@@ -45,11 +43,10 @@ __all__ = [
     "SpeedPI",
     "design_speed_pi",
     "speed_loop",
-    "PositionLoop",
-    "default_filter_tc",
-    "position_loop",
-    "PositionBounds",
-    "position_pid_bounds",
+    "SpeedLoopModel",
+    "drop_theta",
+    "io_tf",
+    "omega_tf",
 ]
 
 
@@ -290,12 +287,17 @@ def speed_plant(
     )
 
 
-def _drop_theta(sys):
+def drop_theta(sys):
     """Remove the ``theta`` integrator state(s) and output from a linear model.
 
     ``theta`` integrates ``omega`` and feeds nothing back, so every other response is
     unchanged; left in, its pole at ``z = 1`` (or ``s = 0``) and a round-off zero next
     to it would spoil the speed-loop transfer functions.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        A linear model with a state ``theta`` (or ``*_theta``) and an output ``theta``.
     """
     names = list(sys.state_labels)
     drop = [k for k, n in enumerate(names) if n == "theta" or n.endswith("_theta")]
@@ -317,15 +319,31 @@ def _drop_theta(sys):
     )
 
 
-def _io_tf(sys, inp, out):
-    """SISO transfer function ``inp -> out`` of a (discrete) state-space model."""
+def io_tf(sys, inp, out):
+    """SISO transfer function ``inp -> out`` of a (discrete) state-space model.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The model.
+    inp : str
+        Input signal name.
+    out : str
+        Output signal name.
+    """
     G = ss2tf(sys[sys.output_labels.index(out), sys.input_labels.index(inp)])
     return ct.tf(G.num[0][0], G.den[0][0], sys.dt, inputs=inp, outputs=out)
 
 
 def omega_tf(P):
-    """SISO transfer function from the speed plant's control input to ``omega``."""
-    return _io_tf(_drop_theta(P), P.input_labels[0], "omega")
+    """SISO transfer function from the speed plant's control input to ``omega``.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        The speed plant of :func:`speed_plant`.
+    """
+    return io_tf(drop_theta(P), P.input_labels[0], "omega")
 
 
 @dataclass(frozen=True)
@@ -592,276 +610,236 @@ def speed_loop(
     return sys
 
 
-# ======================================================================================
-# Position loop
-# ======================================================================================
-def _pid_parts(kp, ki, kd, Tf, Ts, pi_method="backward"):
-    """PI part (on the error) and filtered derivative part (on the measurement) as TFs.
+class SpeedLoopModel:
+    """The linear, sampled speed loop of a scheme, for any speed-PI gains.
 
-    Derivative ``kd s/(Tf s + 1)`` by backward Euler:
-    ``kd (z - 1)/((Tf + Ts) z - Tf)``.
-    """
-    Cpi = discrete_pi(kp, ki, Ts, pi_method)
-    Cd = ct.tf([kd, -kd], [Tf + Ts, -Tf], Ts) if kd != 0.0 else ct.tf([0.0], [1.0], Ts)
-    return Cpi, Cd
-
-
-@dataclass(frozen=True)
-class PositionLoop:
-    """The position loop around the closed speed loop, for given PID gains.
+    Built once from :func:`bldc_course.design.speed_plant` (ZOH plant, one-sample
+    computation delay, for FOC the closed current loops); the loop is
+    ``L(z) = (kp + ki I(z)) P(z)`` with the PI's integrator ``I(z)``, exactly as
+    :func:`~bldc_course.design.design_speed_pi` computes it.
 
     Parameters
     ----------
-    L : control.TransferFunction
-        Loop transfer function ``(C_pi + C_d) P`` (-), broken at the position measurement.
-    T : control.StateSpace
-        Closed loop ``theta_ref -> theta`` (rad/rad), derivative on the measurement.
-    margins : dict
-        :func:`loop_margins` of ``L``.
-    stable : bool
-        All closed-loop poles strictly inside the unit circle.
-    max_pole : float
-        Largest closed-loop pole magnitude (-).
-    """
-
-    L: object
-    T: object
-    margins: dict
-    stable: bool
-    max_pole: float
-
-
-def _position_plant(motor, drive, speed_pi, omega0=0.0):
-    """``omega_ref -> theta`` and ``omega_ref -> omega`` of the closed speed loop, as TFs."""
-    S = speed_loop(motor, drive, speed_pi, omega0=omega0)
-    P = _io_tf(S, "omega_ref", "theta")
-    Tw = _io_tf(_drop_theta(S), "omega_ref", "omega")
-    return S, P, Tw
-
-
-def default_filter_tc(speed_pi: SpeedPI) -> float:
-    """Default derivative filter time constant (s): ``1/(2 pi f_bw,speed)``.
-
-    The derivative acts on the measured position, i.e. it feeds back a speed; the speed
-    loop cannot follow anything faster than its bandwidth, so the filter corner is put
-    there.
-
-    Parameters
-    ----------
-    speed_pi : SpeedPI
-        The speed design (its closed-loop bandwidth, Hz).
-
-    Returns
-    -------
-    float
-        ``Tf`` (s).
-    """
-    return 1.0 / (2.0 * math.pi * speed_pi.closed_loop_bandwidth_hz)
-
-
-def position_loop(
-    motor: MotorPars | None = None,
-    drive: DrivePars | None = None,
-    scheme: str = "six-step",
-    *,
-    kp: float,
-    ki: float = 0.0,
-    kd: float = 0.0,
-    Tf: float | None = None,
-    speed_pi: SpeedPI | None = None,
-) -> PositionLoop:
-    r"""Linear position loop: a PID around the closed, sampled speed loop.
-
-    The position PID (sampled at ``Ts``, backward-Euler integral, derivative on the
-    measurement with a first-order filter) gives the speed reference::
-
-        omega_ref = kp e + ki sum(e) Ts - kd s/(Tf s + 1) theta,   e = theta_ref - theta
-
-    ``kp`` (1/s), ``ki`` (1/s^2), ``kd`` (-: rad/s of speed reference per rad/s of
-    measured speed), ``Tf`` (s).  Because the derivative acts on the measurement only,
-    the loop transfer function, hence the margins, equals that of the textbook PID,
-    ``L = (kp + ki I(z) + kd D(z)) P(z)``, ``P = omega_ref -> theta``; only the reference
-    path differs: ``T = (kp + ki I) P/(1 + L)``.
-
-    Parameters
-    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
     motor : MotorPars, optional
         Motor (default :class:`~bldc_course.params.MotorPars`).
     drive : DrivePars, optional
         Drive (default :class:`~bldc_course.params.DrivePars`).
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    kp : float
-        Proportional gain (1/s), >= 0.
-    ki : float
-        Integral gain (1/s^2), >= 0.
-    kd : float
-        Derivative gain (-), >= 0.
-    Tf : float, optional
-        Derivative filter time constant (s), > 0; default :func:`default_filter_tc`.
-    speed_pi : SpeedPI, optional
-        Inner speed PI (default :func:`design_speed_pi` for ``scheme``).
+    delay_samples : int
+        Computation delay (samples), default 1 as in the kernel.
+    n_freq : int
+        Points of the frequency grid of :meth:`margins` (-), log-spaced from
+        ``1e-5`` of Nyquist to just below it.
 
-    Returns
-    -------
-    PositionLoop
-        Loop, closed loop, margins and stability.
-    """
-    motor = MotorPars() if motor is None else motor
-    drive = DrivePars() if drive is None else drive
-    check_scheme(scheme)
-    for name, v, unit in (("kp", kp, "1/s"), ("ki", ki, "1/s^2"), ("kd", kd, "-")):
-        check_range(name, v, 0.0, math.inf, unit, lo_open=False)
-    speed_pi = design_speed_pi(motor, drive, scheme) if speed_pi is None else speed_pi
-    Tf = default_filter_tc(speed_pi) if Tf is None else Tf
-    check_positive("Tf", Tf, "s")
-    Ts = drive.T_pwm
-    S, P, _Tw = _position_plant(motor, drive, speed_pi)
-    Cpi, Cd = _pid_parts(kp, ki, kd, Tf, Ts)
-    C = Cpi + Cd
-    L = C * P
-    L = ct.tf(L.num[0][0], L.den[0][0], Ts, name="L_pos")
-    # closed loop in state space (better conditioned than polynomial algebra)
-    Pss = S[S.output_labels.index("theta"), S.input_labels.index("omega_ref")]
-    Pss = ct.ss(Pss, inputs="omega_ref", outputs="theta", name="P")
-    pi_ss = ct.ss(tf2ss(Cpi), inputs="e", outputs="u_pi", name="pid_pi")
-    d_ss = ct.ss(tf2ss(Cd), inputs="theta", outputs="u_d", name="pid_d")
-    e_sum = ct.summing_junction(["theta_ref", "-theta"], "e", dt=Ts, name="sum_e")
-    u_sum = ct.summing_junction(["u_pi", "-u_d"], "omega_ref", dt=Ts, name="sum_u")
-    T = ct.interconnect(
-        [Pss, pi_ss, d_ss, e_sum, u_sum],
-        inplist=["theta_ref"],
-        outlist=["theta"],
-        inputs=["theta_ref"],
-        outputs=["theta"],
-        name="position_loop",
-    )
-    rho = max_abs_pole(T)
-    return PositionLoop(L=L, T=T, margins=loop_margins(L), stable=rho < 1.0, max_pole=rho)
-
-
-@dataclass(frozen=True)
-class PositionBounds:
-    """Suggested search box for the position PID (for NSGA-II), with its reasons.
-
-    Parameters
+    Attributes
     ----------
-    kp : tuple of float
-        ``(0, kp_max)`` (1/s).
-    ki : tuple of float
-        ``(0, ki_max)`` (1/s^2).
-    kd : tuple of float
-        ``(0, kd_max)`` (-).
-    ratio : float
-        Position crossover at ``kp_max`` over the speed-loop bandwidth (-).
-    speed_bandwidth_hz : float
-        Closed speed-loop -3 dB bandwidth (Hz).
-    crossover_hz : float
-        Position crossover at ``kp_max`` (Hz).
-    Tf : float
-        Derivative filter time constant used (s).
-    speed_pi : SpeedPI
-        The inner loop the bounds refer to.
+    design : SpeedPI
+        The linear design (phase margin 60 deg) with this delay.
+    plant : control.TransferFunction
+        ``P(z)``: PI output (duty or ``iq_ref`` in A) to speed (rad/s).
+    Ts : float
+        Sample time (s).
     """
 
-    kp: tuple
-    ki: tuple
-    kd: tuple
-    ratio: float
-    speed_bandwidth_hz: float
-    crossover_hz: float
-    Tf: float
-    speed_pi: SpeedPI
+    def __init__(self, scheme="six-step", motor=None, drive=None, delay_samples=1, n_freq=6000):
+        self.scheme = scheme
+        self.motor = MotorPars() if motor is None else motor
+        self.drive = DrivePars() if drive is None else drive
+        self.delay_samples = int(delay_samples)
+        self.design = design_speed_pi(
+            self.motor, self.drive, scheme, delay_samples=self.delay_samples
+        )
+        self.Ts = self.drive.T_pwm
+        S = speed_plant(
+            self.motor, self.drive, scheme, self.design.current_pi, 0.0, self.delay_samples
+        )
+        # the same SISO plant design_speed_pi solves on (theta integrator removed)
+        self.plant = omega_tf(S)
+        w_ny = math.pi / self.Ts
+        self._w = np.logspace(math.log10(w_ny) - 5, math.log10(w_ny * (1 - 1e-6)), int(n_freq))
+        self._P = freqresp(self.plant, self._w)
+        z = np.exp(1j * self._w * self.Ts)
+        self._I = self.Ts * z / (z - 1.0)  # backward-Euler integrator, the kernel's PI
 
-    def as_arrays(self):
-        """Lower and upper bounds ``(xl, xu)`` in the order ``[kp, ki, kd]`` (pymoo style)."""
-        lo = np.array([self.kp[0], self.ki[0], self.kd[0]])
-        hi = np.array([self.kp[1], self.ki[1], self.kd[1]])
-        return lo, hi
+    def loop(self, kp: float, ki: float):
+        """Loop transfer function ``L(z)`` for one gain pair.
 
+        Parameters
+        ----------
+        kp : float
+            Proportional gain (duty s/rad or A s/rad).
+        ki : float
+            Integral gain (duty/rad or A/rad).
 
-def position_pid_bounds(
-    motor: MotorPars | None = None,
-    drive: DrivePars | None = None,
-    scheme: str = "six-step",
-    ratio: float = 1.0 / 3.0,
-    Tf: float | None = None,
-    speed_pi: SpeedPI | None = None,
-) -> PositionBounds:
-    r"""A search box for the position PID that keeps the cascade a cascade.
+        Returns
+        -------
+        control.TransferFunction
+            ``L(z)`` (-), ``dt = Ts``.
+        """
+        return discrete_loop(self.plant, kp, ki, self.Ts, 0, self.design.pi_method)
 
-    A cascade works when the outer loop is slower than the inner one: up to the speed
-    bandwidth ``w_s`` the closed speed loop is ``T_w ~ 1`` and the plant the position PID
-    sees is ``P = T_w/s ~ 1/s``; beyond it ``P`` falls faster and lags.  So:
+    def margins(self, kp, ki):
+        """Phase and gain margins for arrays of gains, from the frequency response.
 
-    * ``kp``: with a P controller ``L = kp P`` crosses over near ``w = kp``.  The bound
-      puts the crossover at ``w_c = ratio * w_s`` on the exact discrete loop:
-      ``kp_max = 1/|P(e^{j w_c Ts})|`` (1/s).
-    * ``ki``: the integral must act below the crossover; its zero ``ki/kp`` is kept at
-      ``<= w_c/4`` with ``kp = kp_max``: ``ki_max = kp_max w_c/4`` (1/s^2).  With
-      ``P ~ 1/s`` this is ``kp^2/4``, the critically damped ``s^2 + kp s + ki``, and costs
-      about ``atan(1/4) = 14 deg`` of phase at the crossover.
-    * ``kd``: the derivative feeds back the (filtered) speed; its part of the loop,
-      ``kd D(z) P(z) ~ kd T_w/(Tf s + 1)``, is flat up to the speed bandwidth and only
-      falls beyond.  If it reached 1 it would create a crossover at or above ``w_s``,
-      i.e. fight the speed loop.  ``kd_max = ratio/max|D P|`` keeps it at ``ratio``
-      (-).
+        The gain crossovers are the sign changes of ``log|L|`` on the grid (refined by
+        linear interpolation in ``log w``); the phase margin is the smallest over all
+        crossovers.  The phase crossovers are those of the unwrapped phase through
+        ``-180 - k 360`` deg; the gain margin is the smallest over them.
 
-    ``ratio = 1/3`` (default) leaves, for the default motor, phase margins of 33 to
-    62 deg and gain margins of about 5 to 10 dB at the four corners of the
-    ``kp = kp_max`` face (both schemes); ``ratio = 1/2`` is still stable there, but its
-    worst corner (``ki = ki_max``, ``kd = 0``) keeps only 13 deg (FOC) or 18 deg
-    (six-step) and 2-3 dB: too close to the speed loop, whose -3 dB bandwidth lies well
-    above its crossover.  The box is a box: corners such as small ``kp`` with large ``ki``
-    (an undamped double integrator) are badly damped or unstable, which the objectives
-    must penalise.
+        Parameters
+        ----------
+        kp : array_like
+            Proportional gains (duty s/rad or A s/rad).
+        ki : array_like
+            Integral gains (duty/rad or A/rad), broadcast against ``kp``.
 
-    Parameters
-    ----------
-    motor : MotorPars, optional
-        Motor (default :class:`~bldc_course.params.MotorPars`).
-    drive : DrivePars, optional
-        Drive (default :class:`~bldc_course.params.DrivePars`).
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    ratio : float
-        Position crossover over speed bandwidth at ``kp_max`` (-), 0 < ratio < 1;
-        default 1/3.
-    Tf : float, optional
-        Derivative filter time constant (s); default :func:`default_filter_tc`.
-    speed_pi : SpeedPI, optional
-        Inner speed PI (default :func:`design_speed_pi` for ``scheme``).
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(pm, gm)``: phase margin (deg) and gain margin (dB), broadcast shape;
+            ``inf`` where there is no crossover.
+        """
+        kp, ki = np.broadcast_arrays(np.asarray(kp, float), np.asarray(ki, float))
+        shape = kp.shape
+        kp, ki = kp.reshape(-1, 1), ki.reshape(-1, 1)
+        L = (kp + ki * self._I[None, :]) * self._P[None, :]
+        mag = np.log(np.abs(L))
+        ph = np.unwrap(np.angle(L), axis=1)
+        pm = np.full(kp.shape[0], np.inf)
+        gm = np.full(kp.shape[0], np.inf)
+        for j in range(kp.shape[0]):
+            s = np.nonzero(np.sign(mag[j, :-1]) != np.sign(mag[j, 1:]))[0]
+            for i in s:
+                a = mag[j, i] / (mag[j, i] - mag[j, i + 1])
+                phi = ph[j, i] + a * (ph[j, i + 1] - ph[j, i])
+                m = (math.degrees(phi) + 180.0 + 180.0) % 360.0 - 180.0
+                pm[j] = min(pm[j], m)
+            x = (ph[j] + math.pi) / (2 * math.pi)  # phase crossovers: x through an integer
+            c = np.nonzero(np.floor(x[:-1]) != np.floor(x[1:]))[0]
+            for i in c:
+                target = math.ceil(min(x[i], x[i + 1]))
+                a = (target - x[i]) / (x[i + 1] - x[i])
+                g = mag[j, i] + a * (mag[j, i + 1] - mag[j, i])
+                gm[j] = min(gm[j], -20.0 * g / math.log(10.0))
+        return pm.reshape(shape), gm.reshape(shape)
 
-    Returns
-    -------
-    PositionBounds
-        ``kp`` (1/s), ``ki`` (1/s^2), ``kd`` (-) ranges and the numbers behind them.
-    """
-    motor = MotorPars() if motor is None else motor
-    drive = DrivePars() if drive is None else drive
-    check_scheme(scheme)
-    check_range("ratio", ratio, 0.0, 1.0, "-, position crossover / speed bandwidth")
-    speed_pi = design_speed_pi(motor, drive, scheme) if speed_pi is None else speed_pi
-    Tf = default_filter_tc(speed_pi) if Tf is None else Tf
-    check_positive("Tf", Tf, "s")
-    Ts = drive.T_pwm
-    _S, P, Tw = _position_plant(motor, drive, speed_pi)
-    f_s = closed_loop_bandwidth(Tw)
-    wc = 2.0 * math.pi * ratio * f_s
-    kp_max = 1.0 / abs(freqresp(P, np.array([wc]))[0])
-    ki_max = kp_max * wc / 4.0
-    _Cpi, Cd = _pid_parts(0.0, 0.0, 1.0, Tf, Ts)
-    w = np.logspace(math.log10(wc) - 3, math.log10(NYQ * math.pi / Ts), 2000)
-    # kd D P -> T_w(1) = 1 at DC (D's zero at z = 1 cancels P's integrator)
-    peak = max(float(np.max(np.abs(freqresp(Cd * P, w)))), abs(float(np.real(Tw.dcgain()))))
-    kd_max = ratio / peak
-    return PositionBounds(
-        kp=(0.0, float(kp_max)),
-        ki=(0.0, float(ki_max)),
-        kd=(0.0, float(kd_max)),
-        ratio=float(ratio),
-        speed_bandwidth_hz=float(f_s),
-        crossover_hz=float(wc / (2.0 * math.pi)),
-        Tf=float(Tf),
-        speed_pi=speed_pi,
-    )
+    def exact_margins(self, kp: float, ki: float) -> dict:
+        """``control.stability_margins`` of the loop for one gain pair.
+
+        Parameters
+        ----------
+        kp : float
+            Proportional gain (duty s/rad or A s/rad).
+        ki : float
+            Integral gain (duty/rad or A/rad).
+
+        Returns
+        -------
+        dict
+            :func:`bldc_course.loops.loop_margins` of ``L(z)``, plus
+            ``closed_loop_bandwidth_hz`` (Hz) of ``omega_ref -> omega``.
+        """
+        L = self.loop(kp, ki)
+        m = loop_margins(L)
+        m["closed_loop_bandwidth_hz"] = closed_loop_bandwidth(ct.feedback(L, 1))
+        return m
+
+    def step(self, kp: float, ki: float, t, amplitude: float = 1.0, reference_lead: int = 0):
+        """Linear speed response to a reference step at ``t = 0``, at the times ``t``.
+
+        Parameters
+        ----------
+        kp : float
+            Proportional gain (duty s/rad or A s/rad).
+        ki : float
+            Integral gain (duty/rad or A/rad).
+        t : array_like
+            Times (s) from the step.
+        amplitude : float
+            Step size (rad/s).
+        reference_lead : int
+            Samples by which the reference is read ahead (-), see :meth:`response`;
+            default 0, the timing of :func:`~bldc_course.simulate.simulate_speed` (reference
+            and measurement sampled at the same instant).
+
+        Returns
+        -------
+        numpy.ndarray
+            Speed change (rad/s): the loop's step response at the sample instants,
+            interpolated linearly between them (no duty or current limit).
+        """
+        t = np.asarray(t, dtype=float)
+        T = ct.feedback(self.loop(kp, ki), 1)
+        n = int(math.ceil(max(float(np.max(t)), 0.0) / self.Ts)) + 2 + int(reference_lead)
+        resp = ct.step_response(T, T=np.arange(n) * self.Ts)
+        y = np.asarray(resp.outputs, dtype=float).reshape(-1)
+        tk = (np.arange(n) - int(reference_lead)) * self.Ts
+        return amplitude * np.interp(t, tk, y, left=0.0)
+
+    def response(self, kp: float, ki: float, scenario, reference_lead: int = 0):
+        """Linear prediction of a scenario: the speed for its reference and load steps.
+
+        The closed loop of :func:`bldc_course.design.speed_loop` (inputs ``omega_ref``
+        and ``T_L``), simulated with ``control.forced_response`` at the sample instants.
+        No duty, current or voltage limit, no commutation, no discontinuous conduction:
+        where the prediction leaves the simulation, one of these is at work.
+
+        Parameters
+        ----------
+        kp : float
+            Proportional gain (duty s/rad or A s/rad).
+        ki : float
+            Integral gain (duty/rad or A/rad).
+        scenario : bldc_course.stage1.SpeedScenario
+            Reference and load steps (any object with ``duration`` (s) and
+            ``reference(t)``, ``load(t)``).
+        reference_lead : int
+            Samples by which the reference is read ahead (-). The simulation kernel's
+            controller samples the plant and the reference at the same instant ``k T``
+            (``e[k] = r[k] - y[k]``, the command applied one period later), so 0
+            (default) reproduces :func:`~bldc_course.simulate.simulate_speed`'s timing;
+            1 pairs each measurement with the next period's reference.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(t, omega)``: sample times (s) and speed (rad/s).
+        """
+        S = speed_loop(self.motor, self.drive, replace(self.design, kp=float(kp),
+                                                           ki=float(ki)))  # fmt: skip
+        S = S[S.output_labels.index("omega"), :]
+        n = int(round(scenario.duration / self.Ts)) + 1
+        t = np.arange(n) * self.Ts
+        U = np.vstack([scenario.reference(t + reference_lead * self.Ts), scenario.load(t)])
+        y = ct.forced_response(S, T=t, U=U).outputs
+        return t, np.asarray(y, dtype=float).reshape(-1)
+
+    def speed_pi(self, kp: float, ki: float):
+        """The design's :class:`~bldc_course.design.SpeedPI` with other gains and their
+        exact margins (for :func:`bldc_course.design.speed_loop` and friends).
+
+        Parameters
+        ----------
+        kp : float
+            Proportional gain (duty s/rad or A s/rad).
+        ki : float
+            Integral gain (duty/rad or A/rad).
+
+        Returns
+        -------
+        SpeedPI
+            ``method`` says the gains were set by hand or refined.
+        """
+        m = self.exact_margins(kp, ki)
+        return replace(
+            self.design,
+            kp=float(kp),
+            ki=float(ki),
+            phase_margin_deg=m["phase_margin_deg"],
+            gain_margin_db=m["gain_margin_db"],
+            crossover_hz=m["gain_crossover_hz"],
+            max_sensitivity=m["max_sensitivity"],
+            closed_loop_bandwidth_hz=m["closed_loop_bandwidth_hz"],
+            method="gains given (not designed); margins computed on the linear loop",
+        )

@@ -9,17 +9,16 @@ reference figures.  Closed-loop simulation (cascaded position control) is
 from __future__ import annotations
 
 import functools
-import json
 import math
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from . import control as ctl
 from . import kernel as K
 from . import objectives as obj
+from .defaults import default_gains
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
 from .plant import SHAPE_CODES
 
@@ -29,9 +28,7 @@ __all__ = [
     "simulate",
     "simulate_speed",
     "LoopCfg",
-    "default_gains",
     "default_trajectory",
-    "default_position_bounds",
     "SCHEMES",
     "FIDELITIES",
 ]
@@ -514,7 +511,6 @@ def run_open_loop(
 # closed loop: cascaded position control
 # ---------------------------------------------------------------------------------------
 SPEED_SENSORS = {"ideal": 0, "encoder": 1, "hall": 2}
-DEFAULTS_FILE = Path(__file__).with_name("defaults.json")
 
 
 @dataclass(frozen=True)
@@ -533,7 +529,7 @@ class LoopCfg:
         FOC voltage limit (V); default the SVPWM linear range Vdc/sqrt(3).
     Tf : float or None
         Position PID derivative filter time constant (s); default 1/(2 pi speed-loop
-        bandwidth) from :func:`bldc_course.design.default_filter_tc`.
+        bandwidth) from :func:`bldc_course.position_design.default_filter_tc`.
     n_pos, n_spd : int
         The position and speed loops run every n control periods (-).
     encoder_bits : int
@@ -586,82 +582,6 @@ class LoopCfg:
             pass  # differences of the ideal angle: allowed, a filtered ideal speed
 
 
-def _design(scheme, motor, drive):
-    """Speed and current PI from the linear design (python-control), with the filter Tf."""
-    from . import design
-
-    cur = design.design_current_pi(motor, drive)
-    spd = design.design_speed_pi(motor, drive, scheme=scheme, current_pi=cur)
-    return spd, cur, design.default_filter_tc(spd)
-
-
-_DESIGN_CACHE: dict = {}
-
-
-def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
-    """The package's default gains for a scheme.
-
-    ``speed`` comes from ``defaults.json`` (written by lecture 3 after refining the speed
-    PI on the nonlinear simulation) when it holds this scheme for the default motor and
-    drive, else from the linear design of :mod:`bldc_course.linear`; ``current`` (FOC's
-    current PIs) always from the linear design. ``position`` is a moderate PID that
-    tracks the default trajectory (``defaults.json`` may hold one too).
-
-    Returns
-    -------
-    dict
-        ``position`` [kp (1/s), ki (1/s^2), kd (-)], ``speed`` [kp, ki] (six-step:
-        duty s/rad, duty/rad; FOC: A s/rad, A/rad), ``current`` [kp (V/A), ki (V/(A s))],
-        ``Tf`` (s), ``source`` (str).
-    """
-    if scheme not in SCHEMES:
-        raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
-    motor = motor or MotorPars()
-    drive = drive or DrivePars()
-    key = (scheme, motor, drive)
-    if key not in _DESIGN_CACHE:
-        spd, cur, Tf = _design(scheme, motor, drive)
-        out = {
-            "position": [300.0, 1000.0, 0.0],
-            "speed": [spd.kp, spd.ki],
-            "current": [cur.kp, cur.ki],
-            "Tf": Tf,
-            "source": "linear design (bldc_course.linear)",
-        }
-        if motor == MotorPars() and drive == DrivePars() and DEFAULTS_FILE.exists():
-            saved = json.loads(DEFAULTS_FILE.read_text()).get(scheme)
-            if saved:
-                out.update({k: saved[k] for k in ("speed", "position") if k in saved})
-                out["source"] = f"{DEFAULTS_FILE.name} ({saved.get('source', 'saved')})"
-                # the derivative filter follows the speed loop actually in use
-                out["Tf"] = _design_module().default_filter_tc(
-                    speed_pi_in_use(scheme, out["speed"])
-                )
-        _DESIGN_CACHE[key] = out
-    d = _DESIGN_CACHE[key]
-    return {k: (list(v) if isinstance(v, list) else v) for k, v in d.items()}
-
-
-def _design_defaults(scheme, motor, drive):
-    """:func:`default_gains` for :func:`simulate`, which only reads it: ``(dflt, pos, spd,
-    cur)``, the dict without its defensive copy and its gains as the arrays simulate
-    passes on (position rows (1, 3), speed (2,), current (2,)). Checked and made once per
-    (scheme, motor, drive) and kept with the design (cleared with it when
-    ``defaults.json`` is rewritten); only the kernel and the controller settings read the
-    arrays."""
-    key = ("arrays", scheme, motor, drive)
-    if key not in _DESIGN_CACHE:
-        default_gains(scheme, motor, drive)  # fills the design's entry
-        dflt = _DESIGN_CACHE[(scheme, motor, drive)]
-        _DESIGN_CACHE[key] = (
-            dflt,
-            _gain_rows("position_gains", dflt["position"], 3),
-            _finite("speed_gains", dflt["speed"]),
-            _finite("current_gains", dflt["current"]),
-        )
-    return _DESIGN_CACHE[key]
-
-
 def default_trajectory(seed: int = 0, duration: float | None = None):
     """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults.
 
@@ -677,57 +597,6 @@ def default_trajectory(seed: int = 0, duration: float | None = None):
     if duration is None:
         return random_trajectory(seed=seed)
     return random_trajectory(duration=duration, seed=seed)
-
-
-def _design_module():
-    from . import design
-
-    return design
-
-
-def speed_pi_in_use(scheme, gains, motor=None, drive=None):
-    """The :class:`~bldc_course.design.SpeedPI` record of given speed-PI gains.
-
-    The linear design with ``gains`` in place of its own and the margins and bandwidth
-    recomputed on the same sampled loop (:class:`bldc_course.stage1.SpeedLoopModel`).
-
-    Parameters
-    ----------
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    gains : sequence of float
-        ``[kp, ki]`` (six-step: duty s/rad, duty/rad; FOC: A s/rad, A/rad).
-    motor, drive : MotorPars, DrivePars, optional
-        Default the paper's motor at 12 V.
-    """
-    from .stage1 import SpeedLoopModel
-
-    key = ("model", scheme, motor, drive)
-    if key not in _DESIGN_CACHE:
-        _DESIGN_CACHE[key] = SpeedLoopModel(scheme, motor, drive)
-    return _DESIGN_CACHE[key].speed_pi(float(gains[0]), float(gains[1]))
-
-
-def default_position_bounds(scheme: str = "six-step", motor=None, drive=None):
-    """NSGA-II search box for [kp, ki, kd] from the linear analysis of the speed loop in use.
-
-    Parameters
-    ----------
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    motor, drive : MotorPars, DrivePars, optional
-        Default the paper's motor at 12 V.
-
-    Returns
-    -------
-    bldc_course.design.PositionBounds
-        With the reasoning in its docstring; ``.as_arrays()`` gives (xl, xu).
-    """
-    d = default_gains(scheme, motor, drive)
-    sp = speed_pi_in_use(scheme, d["speed"], motor, drive)
-    return _design_module().position_pid_bounds(
-        motor, drive, scheme=scheme, Tf=d["Tf"], speed_pi=sp
-    )
 
 
 def _gain_rows(name, gains, n):
@@ -924,11 +793,12 @@ def simulate(
     if duration is None:
         duration = trajectory.duration
     n_per = _check_duration(duration, drive)
-    dflt, d_pos, d_spd, d_cur = _design_defaults(scheme, motor, drive)
-    pos = d_pos if position_gains is None else _gain_rows("position_gains", position_gains, 3)
+    dflt = default_gains(scheme, motor, drive)
+    pos = _gain_rows("position_gains", dflt["position"] if position_gains is None else
+                     position_gains, 3)  # fmt: skip
     single = position_gains is None or np.asarray(position_gains).ndim == 1
-    spd = d_spd if speed_gains is None else _finite("speed_gains", speed_gains)
-    cur = d_cur if current_gains is None else _finite("current_gains", current_gains)
+    spd = _finite("speed_gains", dflt["speed"] if speed_gains is None else speed_gains)
+    cur = _finite("current_gains", dflt["current"] if current_gains is None else current_gains)
     if spd.shape != (2,) or cur.shape != (2,):
         raise ParameterError("speed_gains and current_gains: two gains [kp, ki] each")
     _finite("load_torque", load_torque)

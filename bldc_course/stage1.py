@@ -37,34 +37,26 @@ Margins are computed for whole arrays of gains at once by :class:`SpeedLoopModel
 the loop's frequency response on a fine grid (checked against
 ``control.stability_margins`` in the tests), so maps over ``(kp, ki)`` are cheap.
 
-Defaults file
--------------
-``bldc_course/defaults.json`` ships the refined gains (read by
-:func:`bldc_course.simulate.default_gains`).  Running the course never writes it: lecture
-3 refines the gains and compares them with the shipped ones
-(:func:`compare_speed_defaults`).  The file changes only by the explicit command
+The shipped gains
+-----------------
+``bldc_course/defaults.json`` ships the refined gains (:mod:`bldc_course.defaults` reads
+and writes it).  Running the course never writes it: lecture 3 refines the gains and
+compares them with the shipped ones.  The file changes only by the explicit command
 ``python -m bldc_course design --write``, which refines both schemes with the settings of
 :data:`DESIGN_REFINEMENT` (:func:`refine_speed_defaults`) and stores gains that differ
-from the shipped ones by more than :data:`DEFAULTS_RTOL`.  :func:`save_speed_defaults`
-never changes an existing file silently: if the file holds different values it refuses
-unless called with ``overwrite=True``; equal values are not rewritten.
+from the shipped ones by more than :data:`bldc_course.defaults.DEFAULTS_RTOL`.
 """
 
 from __future__ import annotations
 
-import copy
-import json
 import math
-import os
-import tempfile
 import time
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.optimize
 
-from . import design, loops
+from .design import SpeedLoopModel
 from .params import DrivePars, MotorPars
 
 __all__ = [
@@ -72,17 +64,11 @@ __all__ = [
     "SpeedScenario",
     "speed_metrics",
     "speed_objective",
-    "SpeedLoopModel",
     "evaluate_speed_pi",
     "Refinement",
     "refine_speed_pi",
     "DESIGN_REFINEMENT",
-    "DEFAULTS_RTOL",
-    "DEFAULTS_SOURCE",
     "refine_speed_defaults",
-    "compare_speed_defaults",
-    "load_speed_defaults",
-    "save_speed_defaults",
 ]
 
 #: Objective (s) of a run that diverged or produced NaN: finite, and worse than any run.
@@ -298,246 +284,6 @@ def speed_objective(metrics: dict, overshoot_free: float = 0.05, overshoot_weigh
 # ======================================================================================
 # The linear loop for any gains
 # ======================================================================================
-class SpeedLoopModel:
-    """The linear, sampled speed loop of a scheme, for any speed-PI gains.
-
-    Built once from :func:`bldc_course.design.speed_plant` (ZOH plant, one-sample
-    computation delay, for FOC the closed current loops); the loop is
-    ``L(z) = (kp + ki I(z)) P(z)`` with the PI's integrator ``I(z)``, exactly as
-    :func:`~bldc_course.design.design_speed_pi` computes it.
-
-    Parameters
-    ----------
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    motor : MotorPars, optional
-        Motor (default :class:`~bldc_course.params.MotorPars`).
-    drive : DrivePars, optional
-        Drive (default :class:`~bldc_course.params.DrivePars`).
-    delay_samples : int
-        Computation delay (samples), default 1 as in the kernel.
-    n_freq : int
-        Points of the frequency grid of :meth:`margins` (-), log-spaced from
-        ``1e-5`` of Nyquist to just below it.
-
-    Attributes
-    ----------
-    design : SpeedPI
-        The linear design (phase margin 60 deg) with this delay.
-    plant : control.TransferFunction
-        ``P(z)``: PI output (duty or ``iq_ref`` in A) to speed (rad/s).
-    Ts : float
-        Sample time (s).
-    """
-
-    def __init__(self, scheme="six-step", motor=None, drive=None, delay_samples=1, n_freq=6000):
-        self.scheme = scheme
-        self.motor = MotorPars() if motor is None else motor
-        self.drive = DrivePars() if drive is None else drive
-        self.delay_samples = int(delay_samples)
-        self.design = design.design_speed_pi(
-            self.motor, self.drive, scheme, delay_samples=self.delay_samples
-        )
-        self.Ts = self.drive.T_pwm
-        S = design.speed_plant(
-            self.motor, self.drive, scheme, self.design.current_pi, 0.0, self.delay_samples
-        )
-        # the same SISO plant design_speed_pi solves on (theta integrator removed)
-        self.plant = design.omega_tf(S)
-        w_ny = math.pi / self.Ts
-        self._w = np.logspace(math.log10(w_ny) - 5, math.log10(w_ny * (1 - 1e-6)), int(n_freq))
-        self._P = loops.freqresp(self.plant, self._w)
-        z = np.exp(1j * self._w * self.Ts)
-        self._I = self.Ts * z / (z - 1.0)  # backward-Euler integrator, the kernel's PI
-
-    def loop(self, kp: float, ki: float):
-        """Loop transfer function ``L(z)`` for one gain pair.
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-
-        Returns
-        -------
-        control.TransferFunction
-            ``L(z)`` (-), ``dt = Ts``.
-        """
-        return loops.discrete_loop(self.plant, kp, ki, self.Ts, 0, self.design.pi_method)
-
-    def margins(self, kp, ki):
-        """Phase and gain margins for arrays of gains, from the frequency response.
-
-        The gain crossovers are the sign changes of ``log|L|`` on the grid (refined by
-        linear interpolation in ``log w``); the phase margin is the smallest over all
-        crossovers.  The phase crossovers are those of the unwrapped phase through
-        ``-180 - k 360`` deg; the gain margin is the smallest over them.
-
-        Parameters
-        ----------
-        kp : array_like
-            Proportional gains (duty s/rad or A s/rad).
-        ki : array_like
-            Integral gains (duty/rad or A/rad), broadcast against ``kp``.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            ``(pm, gm)``: phase margin (deg) and gain margin (dB), broadcast shape;
-            ``inf`` where there is no crossover.
-        """
-        kp, ki = np.broadcast_arrays(np.asarray(kp, float), np.asarray(ki, float))
-        shape = kp.shape
-        kp, ki = kp.reshape(-1, 1), ki.reshape(-1, 1)
-        L = (kp + ki * self._I[None, :]) * self._P[None, :]
-        mag = np.log(np.abs(L))
-        ph = np.unwrap(np.angle(L), axis=1)
-        pm = np.full(kp.shape[0], np.inf)
-        gm = np.full(kp.shape[0], np.inf)
-        for j in range(kp.shape[0]):
-            s = np.nonzero(np.sign(mag[j, :-1]) != np.sign(mag[j, 1:]))[0]
-            for i in s:
-                a = mag[j, i] / (mag[j, i] - mag[j, i + 1])
-                phi = ph[j, i] + a * (ph[j, i + 1] - ph[j, i])
-                m = (math.degrees(phi) + 180.0 + 180.0) % 360.0 - 180.0
-                pm[j] = min(pm[j], m)
-            x = (ph[j] + math.pi) / (2 * math.pi)  # phase crossovers: x through an integer
-            c = np.nonzero(np.floor(x[:-1]) != np.floor(x[1:]))[0]
-            for i in c:
-                target = math.ceil(min(x[i], x[i + 1]))
-                a = (target - x[i]) / (x[i + 1] - x[i])
-                g = mag[j, i] + a * (mag[j, i + 1] - mag[j, i])
-                gm[j] = min(gm[j], -20.0 * g / math.log(10.0))
-        return pm.reshape(shape), gm.reshape(shape)
-
-    def exact_margins(self, kp: float, ki: float) -> dict:
-        """``control.stability_margins`` of the loop for one gain pair.
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-
-        Returns
-        -------
-        dict
-            :func:`bldc_course.loops.loop_margins` of ``L(z)``, plus
-            ``closed_loop_bandwidth_hz`` (Hz) of ``omega_ref -> omega``.
-        """
-        L = self.loop(kp, ki)
-        m = loops.loop_margins(L)
-        import control as ct
-
-        m["closed_loop_bandwidth_hz"] = loops.closed_loop_bandwidth(ct.feedback(L, 1))
-        return m
-
-    def step(self, kp: float, ki: float, t, amplitude: float = 1.0, reference_lead: int = 0):
-        """Linear speed response to a reference step at ``t = 0``, at the times ``t``.
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-        t : array_like
-            Times (s) from the step.
-        amplitude : float
-            Step size (rad/s).
-        reference_lead : int
-            Samples by which the reference is read ahead (-), see :meth:`response`;
-            default 0, the timing of :func:`~bldc_course.simulate.simulate_speed` (reference
-            and measurement sampled at the same instant).
-
-        Returns
-        -------
-        numpy.ndarray
-            Speed change (rad/s): the loop's step response at the sample instants,
-            interpolated linearly between them (no duty or current limit).
-        """
-        import control as ct
-
-        t = np.asarray(t, dtype=float)
-        T = ct.feedback(self.loop(kp, ki), 1)
-        n = int(math.ceil(max(float(np.max(t)), 0.0) / self.Ts)) + 2 + int(reference_lead)
-        resp = ct.step_response(T, T=np.arange(n) * self.Ts)
-        y = np.asarray(resp.outputs, dtype=float).reshape(-1)
-        tk = (np.arange(n) - int(reference_lead)) * self.Ts
-        return amplitude * np.interp(t, tk, y, left=0.0)
-
-    def response(self, kp: float, ki: float, scenario: SpeedScenario, reference_lead: int = 0):
-        """Linear prediction of a scenario: the speed for its reference and load steps.
-
-        The closed loop of :func:`bldc_course.design.speed_loop` (inputs ``omega_ref``
-        and ``T_L``), simulated with ``control.forced_response`` at the sample instants.
-        No duty, current or voltage limit, no commutation, no discontinuous conduction:
-        where the prediction leaves the simulation, one of these is at work.
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-        scenario : SpeedScenario
-            Reference and load steps.
-        reference_lead : int
-            Samples by which the reference is read ahead (-). The simulation kernel's
-            controller samples the plant and the reference at the same instant ``k T``
-            (``e[k] = r[k] - y[k]``, the command applied one period later), so 0
-            (default) reproduces :func:`~bldc_course.simulate.simulate_speed`'s timing;
-            1 pairs each measurement with the next period's reference.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            ``(t, omega)``: sample times (s) and speed (rad/s).
-        """
-        import control as ct
-
-        S = design.speed_loop(self.motor, self.drive, replace(self.design, kp=float(kp),
-                                                           ki=float(ki)))  # fmt: skip
-        S = S[S.output_labels.index("omega"), :]
-        n = int(round(scenario.duration / self.Ts)) + 1
-        t = np.arange(n) * self.Ts
-        U = np.vstack([scenario.reference(t + reference_lead * self.Ts), scenario.load(t)])
-        y = ct.forced_response(S, T=t, U=U).outputs
-        return t, np.asarray(y, dtype=float).reshape(-1)
-
-    def speed_pi(self, kp: float, ki: float):
-        """The design's :class:`~bldc_course.design.SpeedPI` with other gains and their
-        exact margins (for :func:`bldc_course.design.speed_loop` and friends).
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-
-        Returns
-        -------
-        SpeedPI
-            ``method`` says the gains were set by hand or refined.
-        """
-        m = self.exact_margins(kp, ki)
-        return replace(
-            self.design,
-            kp=float(kp),
-            ki=float(ki),
-            phase_margin_deg=m["phase_margin_deg"],
-            gain_margin_db=m["gain_margin_db"],
-            crossover_hz=m["gain_crossover_hz"],
-            max_sensitivity=m["max_sensitivity"],
-            closed_loop_bandwidth_hz=m["closed_loop_bandwidth_hz"],
-            method="gains given (not designed); margins computed on the linear loop",
-        )
-
-
 # ======================================================================================
 # Evaluation and refinement on the nonlinear simulation
 # ======================================================================================
@@ -858,19 +604,6 @@ def refine_speed_pi(
 #: iterations, on the default :class:`SpeedScenario` and margin floor.
 DESIGN_REFINEMENT = {"grid_points": 7, "maxiter": 80}
 
-#: Relative tolerance (-) within which refined gains are the shipped ones.  The refinement
-#: is deterministic on one machine, but the last bits of the floating-point arithmetic
-#: (the compiled kernel, the libraries) differ between machines, and the FOC gains move in
-#: their 7th significant digit (a relative 1e-6); 1e-4 covers that a hundred times over and
-#: is far below a change of the physics or of the method.
-DEFAULTS_RTOL = 1e-4
-
-#: How the shipped gains were made: stored as each entry's ``source``.
-DEFAULTS_SOURCE = (
-    "lecture 3: linear design (PM 60 deg) refined by refine_speed_pi (grid + Nelder-Mead) on "
-    "the switching simulation, stage-1 scenario, PM >= 45 deg, GM >= 6 dB"
-)
-
 
 def refine_speed_defaults(schemes=("six-step", "foc"), *, progress=None) -> dict:
     """Refine the speed PIs the package ships, as lecture 3's full run does.
@@ -908,162 +641,3 @@ def refine_speed_defaults(schemes=("six-step", "foc"), *, progress=None) -> dict
                 f" ({r.message})"
             )
     return out
-
-
-def compare_speed_defaults(gains: dict, path=None, rtol: float = DEFAULTS_RTOL) -> dict:
-    """Compare speed-PI gains with those a defaults file holds.
-
-    Parameters
-    ----------
-    gains : dict
-        ``scheme -> [kp, ki]`` (six-step: duty s/rad, duty/rad; FOC: A s/rad, A/rad).
-    path : str or Path, optional
-        Default ``bldc_course/defaults.json``.
-    rtol : float
-        Relative tolerance under which two gains agree (-), default :data:`DEFAULTS_RTOL`.
-
-    Returns
-    -------
-    dict
-        ``scheme -> {"shipped": [kp, ki] or None, "new": [kp, ki], "rel_diff": array of
-        the two relative differences (-, ``nan`` without shipped gains), "agree": bool}``.
-    """
-    shipped = load_speed_defaults(path)
-    out = {}
-    for scheme, g in gains.items():
-        new = np.asarray(g, dtype=float)
-        old = shipped.get(scheme)
-        if old is None:
-            rel, agree = np.full(new.shape, np.nan), False
-        else:
-            rel = np.abs(new - np.asarray(old)) / np.abs(np.asarray(old))
-            agree = bool(np.all(rel <= rtol))
-        out[scheme] = {"shipped": old, "new": [float(v) for v in new], "rel_diff": rel,
-                       "agree": agree}  # fmt: skip
-    return out
-
-
-def _defaults_path(path):
-    from .simulate import DEFAULTS_FILE
-
-    return Path(DEFAULTS_FILE if path is None else path)
-
-
-def load_speed_defaults(path=None) -> dict:
-    """Speed-PI gains stored in a defaults file.
-
-    Parameters
-    ----------
-    path : str or Path, optional
-        Default ``bldc_course/defaults.json`` (:data:`bldc_course.simulate.DEFAULTS_FILE`).
-
-    Returns
-    -------
-    dict
-        ``scheme -> [kp, ki]`` for every scheme with a ``speed`` entry; empty if the file
-        does not exist.
-    """
-    p = _defaults_path(path)
-    if not p.exists():
-        return {}
-    data = json.loads(p.read_text(encoding="utf-8"))
-    return {s: [float(v) for v in e["speed"]] for s, e in data.items()
-            if isinstance(e, dict) and "speed" in e}  # fmt: skip
-
-
-def save_speed_defaults(
-    gains: dict,
-    path=None,
-    *,
-    source: str = "lecture 3: speed PI refined on the switching simulation",
-    overwrite: bool = False,
-    rtol: float = 1e-12,
-) -> dict:
-    """Store speed-PI gains as the package defaults (``defaults.json``).
-
-    Semantics: the file is only written when this is called.  Entries of other schemes
-    and other keys of an entry (e.g. ``position``) are kept.  If the file already holds
-    speed gains for a scheme given here and they equal the new ones (within ``rtol``),
-    nothing is written.  If the file exists and would change, it is written only with
-    ``overwrite=True``; otherwise ``FileExistsError`` names what differs.  A new file
-    is always written.  Writing the package's own file clears the in-process cache of
-    :func:`bldc_course.simulate.default_gains`, so the next call reads it.
-
-    Parameters
-    ----------
-    gains : dict
-        ``scheme -> [kp, ki]`` (six-step: duty s/rad, duty/rad; FOC: A s/rad, A/rad),
-        both > 0.
-    path : str or Path, optional
-        Default ``bldc_course/defaults.json``.
-    source : str
-        Where the gains come from, stored as each entry's ``source``.
-    overwrite : bool
-        Allow replacing different values in an existing file.
-    rtol : float
-        Relative tolerance under which stored gains count as equal (-).
-
-    Returns
-    -------
-    dict
-        ``path`` (str), ``written`` (bool), ``changed``: ``scheme -> {"old": [kp, ki] or
-        None, "new": [kp, ki]}`` for the schemes whose values changed.
-
-    Raises
-    ------
-    FileExistsError
-        The file holds different values and ``overwrite`` is False.
-    ValueError
-        Unknown scheme or gains that are not two positive finite numbers.
-    """
-    from .simulate import _DESIGN_CACHE, DEFAULTS_FILE, SCHEMES
-
-    new_gains = {}
-    for scheme, g in gains.items():
-        if scheme not in SCHEMES:
-            raise ValueError(f"gains: scheme {scheme!r} unknown; allowed are six-step, foc")
-        a = np.asarray(g, dtype=float)
-        if a.shape != (2,) or not np.all(np.isfinite(a)) or np.any(a <= 0):
-            raise ValueError(f"gains[{scheme!r}] = {g!r}: give [kp, ki], both > 0 and finite")
-        new_gains[scheme] = [float(a[0]), float(a[1])]
-    p = _defaults_path(path)
-    exists = p.exists()
-    old = json.loads(p.read_text(encoding="utf-8")) if exists else {}
-    changed = {}
-    for scheme, g in new_gains.items():
-        prev = old.get(scheme, {}).get("speed") if isinstance(old.get(scheme), dict) else None
-        if prev is None or not np.allclose(prev, g, rtol=rtol, atol=0.0):
-            changed[scheme] = {"old": None if prev is None else [float(v) for v in prev],
-                               "new": g}  # fmt: skip
-    info = {"path": str(p), "written": False, "changed": changed}
-    if not changed:
-        return info
-    if exists and not overwrite:
-        what = "; ".join(f"{s}: {c['old']} -> {c['new']}" for s, c in changed.items())
-        raise FileExistsError(
-            f"{p} exists and would change ({what}); call with overwrite=True to replace it"
-        )
-    data = copy.deepcopy(old)
-    for scheme in changed:
-        entry = data.get(scheme) if isinstance(data.get(scheme), dict) else {}
-        entry["speed"] = new_gains[scheme]
-        entry["source"] = source
-        entry["speed_units"] = (
-            "[duty s/rad, duty/rad]" if scheme == "six-step" else "[A s/rad, A/rad]"
-        )
-        data[scheme] = entry
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=p.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2, sort_keys=True)
-            f.write("\n")
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-    if p.resolve() == Path(DEFAULTS_FILE).resolve():
-        _DESIGN_CACHE.clear()  # default_gains caches per process: read the new file
-    info["written"] = True
-    return info

@@ -418,7 +418,7 @@ class PositionPIDProblem(_PymooProblem):
         [kp (1/s), ki (1/s^2), kd (-)]; f1 (rad s), f2 (-), failed (bool), each (n,).
     bounds : PositionBounds or tuple
         Search box: an object with ``.as_arrays() -> (xl, xu)``
-        (:func:`bldc_course.design.position_pid_bounds`) or a pair ``(xl, xu)``, each 3
+        (:func:`bldc_course.position_design.position_pid_bounds`) or a pair ``(xl, xu)``, each 3
         values in the order [kp (1/s), ki (1/s^2), kd (-)], ``xl < xu``.
 
     Attributes
@@ -726,7 +726,7 @@ def tune(
         kd (-)]; f1 (rad s), f2 (-), failed (bool) of shape (n,). Called once per
         generation, e.g. :func:`make_evaluator`.
     bounds : PositionBounds or tuple
-        Search box: :func:`bldc_course.design.position_pid_bounds` or ``(xl, xu)``.
+        Search box: :func:`bldc_course.position_design.position_pid_bounds` or ``(xl, xu)``.
     pop_size : int
         Population size (>= 4; the paper uses 10). Odd sizes work (pymoo drops the
         surplus SBX child).
@@ -1313,7 +1313,7 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
     import time
     from pathlib import Path
 
-    from .simulate import default_position_bounds
+    from .defaults import default_position_bounds
 
     results = Path(results)
     evaluator = make_evaluator(scheme, **simulate_kwargs)

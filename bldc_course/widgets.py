@@ -44,10 +44,10 @@ class PositionPIDPanel:
         against and to load gains from; a TuningRun's ``bounds`` set the slider ranges.
     gains : array_like, optional
         Initial ``[kp (1/s), ki (1/s^2), kd (-)]``; default the front's first solution,
-        else :func:`~bldc_course.simulate.default_gains`.
+        else :func:`~bldc_course.defaults.default_gains`.
     bounds : PositionBounds or tuple, optional
         Slider ranges ``(xl, xu)`` [kp, ki, kd]; default the run's bounds, else
-        :func:`~bldc_course.simulate.default_position_bounds`.
+        :func:`~bldc_course.defaults.default_position_bounds`.
     **simulate_kwargs
         Passed to :func:`~bldc_course.simulate.simulate` (``motor``, ``trajectory``,
         ``inverter``, ``loop``, ``speed_gains``, ...); use the settings of the run the
@@ -70,7 +70,8 @@ class PositionPIDPanel:
     """
 
     def __init__(self, scheme="six-step", run=None, *, gains=None, bounds=None, **simulate_kwargs):
-        from .simulate import SCHEMES, default_gains, default_position_bounds
+        from .defaults import default_gains, default_position_bounds
+        from .simulate import SCHEMES
 
         if scheme not in SCHEMES:
             raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
@@ -314,8 +315,9 @@ class SpeedPIPanel:
         self, scheme="six-step", gains=None, *, presets=None, scenario=None, span=8.0,
         model=None, **evaluate_kwargs,
     ):  # fmt: skip
+        from .design import SpeedLoopModel
         from .simulate import SCHEMES
-        from .stage1 import SpeedLoopModel, SpeedScenario
+        from .stage1 import SpeedScenario
 
         if scheme not in SCHEMES:
             raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")

@@ -48,12 +48,18 @@ import control as ct
 import numpy as np
 from IPython.display import display
 
-from bldc_course import QUICK, DrivePars, MotorPars, plots, stage1, widgets
+from bldc_course import QUICK, DrivePars, MotorPars, defaults, plots, stage1, widgets
 from bldc_course.control import pi_step
-from bldc_course.design import current_loop, design_current_pi, design_speed_pi
+from bldc_course.defaults import default_gains
+from bldc_course.design import (
+    SpeedLoopModel,
+    current_loop,
+    design_current_pi,
+    design_speed_pi,
+)
 from bldc_course.display import show_code, table
 from bldc_course.loops import loop_margins
-from bldc_course.simulate import default_gains, simulate_speed
+from bldc_course.simulate import simulate_speed
 
 motor = MotorPars()  # the paper's motor (trapezoidal back-EMF)
 drive = DrivePars()  # 12 V, 20 kHz: Ts = 50 us
@@ -146,7 +152,7 @@ assert 2.5e3 < cur.closed_loop_bandwidth_hz < 3e3  # "about 2.7 kHz", above f_bw
 # panel below).
 
 # %%
-models = {s: stage1.SpeedLoopModel(s, motor, drive) for s in SCHEMES}
+models = {s: SpeedLoopModel(s, motor, drive) for s in SCHEMES}
 design = {s: models[s].design for s in SCHEMES}
 rows = []
 for s in SCHEMES:
@@ -197,7 +203,7 @@ for s in SCHEMES:
 rows, lost = [], {}
 for s in SCHEMES:
     m_real = models[s]
-    m_free = stage1.SpeedLoopModel(s, motor, drive, delay_samples=0)  # a loop without z^-1
+    m_free = SpeedLoopModel(s, motor, drive, delay_samples=0)  # a loop without z^-1
     d_free = m_free.design  # designed for PM 60 without the delay
     pm_true = m_real.exact_margins(d_free.kp, d_free.ki)["phase_margin_deg"]
     pm_claim = m_free.exact_margins(design[s].kp, design[s].ki)["phase_margin_deg"]
@@ -485,15 +491,15 @@ print(
 # which runs the refinement of section 6 with the same settings
 # (`stage1.DESIGN_REFINEMENT`) for both schemes, prints the refined gains against the
 # shipped ones, and writes a scheme's gains only where they differ by more than
-# `stage1.DEFAULTS_RTOL`; without `--write` it only prints (a few seconds). The refinement
+# `defaults.DEFAULTS_RTOL`; without `--write` it only prints (a few seconds). The refinement
 # is deterministic on one machine, but the last bits of floating-point arithmetic differ
 # between machines and move the FOC gains in their 7th digit, so the check below compares
 # within a relative 1e-4, not to the bit. (Under test the refinement is shortened and ends
 # elsewhere: the comparison is shown, not asserted.)
 
 # %%
-shipped = stage1.load_speed_defaults()
-cmp = stage1.compare_speed_defaults({s: ref[s].gains for s in SCHEMES})
+shipped = defaults.load_speed_defaults()
+cmp = defaults.compare_speed_defaults({s: ref[s].gains for s in SCHEMES})
 table(
     ["scheme", "shipped kp, ki", "refined here kp, ki", "largest relative difference"],
     [[s, ", ".join(f"{v:.6g}" for v in c["shipped"]), ", ".join(f"{v:.6g}" for v in c["new"]),
@@ -504,14 +510,14 @@ for s in SCHEMES:
     print(f"default_gains({s!r})['speed'] = {g['speed']}  ({g['source']})")
 agree = all(c["agree"] for c in cmp.values())
 print(f"refined here and shipped {'agree' if agree else 'differ'} within rtol "
-      f"{stage1.DEFAULTS_RTOL:g}" + (" (a shortened test run)" if QUICK else ""))  # fmt: skip
+      f"{defaults.DEFAULTS_RTOL:g}" + (" (a shortened test run)" if QUICK else ""))  # fmt: skip
 
 # %%
 # Checks: default_gains serves the shipped file's speed gains; the full run's refinement
 # reproduces them within DEFAULTS_RTOL = 1e-4 (machines differ in the 7th digit).
 for s in SCHEMES:
     assert default_gains(s)["speed"] == shipped[s], s
-assert stage1.DEFAULTS_RTOL == 1e-4  # the tolerance the text states
+assert defaults.DEFAULTS_RTOL == 1e-4  # the tolerance the text states
 if not QUICK:
     assert agree, f"{cmp}: see `python -m bldc_course design`; --write stores the refined gains"
 

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from bldc_course import control as ctl
+from bldc_course.defaults import default_gains
 from bldc_course.params import ParameterError
-from bldc_course.simulate import LoopCfg, default_gains, simulate
+from bldc_course.simulate import LoopCfg, simulate
 from bldc_course.trajectory import Trajectory
 
 Ts = 5e-5

@@ -12,7 +12,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from bldc_course import design, loops
+from bldc_course import design, loops, position_design
 from bldc_course import linear as lin
 from bldc_course.params import DrivePars, MotorPars
 
@@ -29,7 +29,9 @@ def speed_pis():
 
 @pytest.fixture(scope="module")
 def bounds(speed_pis):
-    return {s: design.position_pid_bounds(M, D, s, speed_pi=speed_pis[s]) for s in speed_pis}
+    return {
+        s: position_design.position_pid_bounds(M, D, s, speed_pi=speed_pis[s]) for s in speed_pis
+    }
 
 
 # ------------------------------------------------------------------------------------
@@ -339,14 +341,14 @@ def test_position_bounds_keep_positive_margins(scheme, speed_pis, bounds):
     kp = b.kp[1]
     for ki in (0.0, b.ki[1]):
         for kd in (0.0, b.kd[1]):
-            loop = design.position_loop(
+            loop = position_design.position_loop(
                 M, D, scheme, kp=kp, ki=ki, kd=kd, Tf=b.Tf, speed_pi=speed_pis[scheme]
             )
             assert loop.stable, (ki, kd, loop.max_pole)
             assert loop.margins["gain_margin"] > 1.0
             assert loop.margins["phase_margin_deg"] > 0.0
     # the P loop crosses over where the bound put it, a third of the speed bandwidth
-    p_only = design.position_loop(M, D, scheme, kp=kp, Tf=b.Tf, speed_pi=speed_pis[scheme])
+    p_only = position_design.position_loop(M, D, scheme, kp=kp, Tf=b.Tf, speed_pi=speed_pis[scheme])
     assert p_only.margins["gain_crossover_hz"] == pytest.approx(b.crossover_hz, rel=1e-3)
     assert b.crossover_hz == pytest.approx(b.speed_bandwidth_hz / 3, rel=1e-9)
     assert b.ki[1] == pytest.approx(b.kp[1] * 2 * math.pi * b.crossover_hz / 4, rel=1e-9)
@@ -356,7 +358,9 @@ def test_position_bounds_keep_positive_margins(scheme, speed_pis, bounds):
 def test_position_crossover_at_speed_bandwidth_loses_the_margin(scheme, speed_pis, bounds):
     # the reason for the ratio: kp three times larger leaves (almost) no phase margin
     b = bounds[scheme]
-    loop = design.position_loop(M, D, scheme, kp=3 * b.kp[1], Tf=b.Tf, speed_pi=speed_pis[scheme])
+    loop = position_design.position_loop(
+        M, D, scheme, kp=3 * b.kp[1], Tf=b.Tf, speed_pi=speed_pis[scheme]
+    )
     assert (not loop.stable) or loop.margins["phase_margin_deg"] < 10.0
 
 
@@ -367,8 +371,8 @@ def test_position_derivative_bound_uses_speed_loop_peak(bounds):
     of `ratio` alone, or one scaled wrong, fails."""
 
     for s, b in bounds.items():
-        _S, P, _Tw = design._position_plant(M, D, b.speed_pi)
-        _c, Cd = design._pid_parts(0.0, 0.0, 1.0, b.Tf, D.T_pwm)
+        _S, P, _Tw = position_design._position_plant(M, D, b.speed_pi)
+        _c, Cd = position_design._pid_parts(0.0, 0.0, 1.0, b.Tf, D.T_pwm)
         w = np.logspace(-1, math.log10(math.pi / D.T_pwm) - 1e-6, 6000)
         mag = np.abs(np.asarray(ct.frequency_response(Cd * P, w).complex).ravel())
         assert b.kd[1] * mag.max() == pytest.approx(b.ratio, rel=1e-3), s
@@ -378,7 +382,7 @@ def test_position_derivative_bound_uses_speed_loop_peak(bounds):
 # ------------------------------------------------------------------------------------
 # House rules
 # ------------------------------------------------------------------------------------
-@pytest.mark.parametrize("mod", [lin, loops, design], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("mod", [lin, loops, design, position_design], ids=lambda m: m.__name__)
 def test_every_public_argument_is_documented(mod):
     for name in mod.__all__:
         obj = getattr(mod, name)

@@ -437,7 +437,8 @@ def test_a_single_candidate_reports_the_figures_of_its_batch_row():
 def test_a_single_closed_loop_candidate_reports_its_batch_row():
     """The same for the cascade: objectives, statistics and energies of one gain set equal
     those of its row in a batch, to the bit."""
-    from bldc_course.simulate import default_gains, default_trajectory, simulate
+    from bldc_course.defaults import default_gains
+    from bldc_course.simulate import default_trajectory, simulate
 
     tr = default_trajectory()
     g = default_gains("six-step")["position"]

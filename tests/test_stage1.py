@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bldc_course import design
+from bldc_course import defaults, design
 from bldc_course import stage1 as s1
 
 # a short scenario: one step without load, a load step, one step under load (14 ms)
@@ -25,7 +25,7 @@ SHORT = s1.SpeedScenario(steps=((0.001, 30.0), (0.008, 50.0)), load_time=0.005,
 
 @pytest.fixture(scope="module")
 def models():
-    return {s: s1.SpeedLoopModel(s) for s in ("six-step", "foc")}
+    return {s: design.SpeedLoopModel(s) for s in ("six-step", "foc")}
 
 
 # --- scenario ------------------------------------------------------------------------
@@ -190,11 +190,11 @@ def test_save_round_trips_and_keeps_other_keys(tmp_path):
     p = tmp_path / "defaults.json"
     p.write_text(json.dumps({"six-step": {"position": [1.0, 2.0, 3.0]}, "note": "keep me"}))
     with pytest.raises(FileExistsError):  # an existing file would change
-        s1.save_speed_defaults({"six-step": [0.02, 20.0]}, p)
-    info = s1.save_speed_defaults({"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}, p,
+        defaults.save_speed_defaults({"six-step": [0.02, 20.0]}, p)
+    info = defaults.save_speed_defaults({"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}, p,
                                   overwrite=True, source="test")  # fmt: skip
     assert info["written"] and set(info["changed"]) == {"six-step", "foc"}
-    assert s1.load_speed_defaults(p) == {"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}
+    assert defaults.load_speed_defaults(p) == {"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}
     data = json.loads(p.read_text())
     assert data["note"] == "keep me" and data["six-step"]["position"] == [1.0, 2.0, 3.0]
     assert data["foc"]["source"] == "test"
@@ -202,16 +202,16 @@ def test_save_round_trips_and_keeps_other_keys(tmp_path):
 
 def test_save_refuses_a_different_file_and_skips_an_equal_one(tmp_path):
     p = tmp_path / "defaults.json"
-    assert s1.save_speed_defaults({"foc": [0.03, 12.0]}, p)["written"]  # a new file
+    assert defaults.save_speed_defaults({"foc": [0.03, 12.0]}, p)["written"]  # a new file
     before = p.read_text()
-    again = s1.save_speed_defaults({"foc": [0.03, 12.0]}, p, source="other words")
+    again = defaults.save_speed_defaults({"foc": [0.03, 12.0]}, p, source="other words")
     assert not again["written"] and again["changed"] == {} and p.read_text() == before
     with pytest.raises(FileExistsError, match="overwrite=True"):
-        s1.save_speed_defaults({"foc": [0.04, 12.0]}, p)
+        defaults.save_speed_defaults({"foc": [0.04, 12.0]}, p)
     assert p.read_text() == before  # refused: untouched
-    info = s1.save_speed_defaults({"foc": [0.04, 12.0]}, p, overwrite=True)
+    info = defaults.save_speed_defaults({"foc": [0.04, 12.0]}, p, overwrite=True)
     assert info["changed"]["foc"] == {"old": [0.03, 12.0], "new": [0.04, 12.0]}
-    assert s1.load_speed_defaults(p)["foc"] == [0.04, 12.0]
+    assert defaults.load_speed_defaults(p)["foc"] == [0.04, 12.0]
     assert not list(tmp_path.glob("*.tmp"))  # no temporary left behind
 
 
@@ -219,23 +219,30 @@ def test_save_refuses_a_different_file_and_skips_an_equal_one(tmp_path):
                                    {"foc": [math.inf, 1.0]}])  # fmt: skip
 def test_save_refuses_bad_gains(tmp_path, gains):
     with pytest.raises(ValueError):
-        s1.save_speed_defaults(gains, tmp_path / "d.json")
+        defaults.save_speed_defaults(gains, tmp_path / "d.json")
     assert not (tmp_path / "d.json").exists()
 
 
-def test_saving_the_package_file_resets_default_gains(tmp_path, monkeypatch):
-    """default_gains caches per process; saving the defaults file clears the cache."""
-    sim = importlib.import_module("bldc_course.simulate")  # the module, not the function
+@pytest.fixture
+def fresh_defaults():
+    """default_gains reads the defaults file once per process: start and end with none
+    kept, so a test that points the package at another file leaks nothing."""
+    defaults._defaults.cache_clear()
+    yield
+    defaults._defaults.cache_clear()
+
+
+def test_saving_the_package_file_resets_default_gains(tmp_path, monkeypatch, fresh_defaults):
+    """default_gains keeps the file's gains; saving the defaults file clears them."""
     target = tmp_path / "defaults.json"
-    monkeypatch.setattr(sim, "DEFAULTS_FILE", target)
-    monkeypatch.setattr(sim, "_DESIGN_CACHE", {})
-    first = sim.default_gains("foc")
+    monkeypatch.setattr(defaults, "DEFAULTS_FILE", target)
+    first = defaults.default_gains("foc")
     assert first["source"].startswith("linear design")
-    info = s1.save_speed_defaults({"foc": [0.031, 12.5]})  # path None: the package file
+    info = defaults.save_speed_defaults({"foc": [0.031, 12.5]})  # path None: the package file
     assert info["written"] and Path(info["path"]) == target
-    g = sim.default_gains("foc")
+    g = defaults.default_gains("foc")
     assert g["speed"] == [0.031, 12.5] and "defaults.json" in g["source"]
-    assert s1.load_speed_defaults() == {"foc": [0.031, 12.5]}
+    assert defaults.load_speed_defaults() == {"foc": [0.031, 12.5]}
 
 
 def test_save_round_trips_every_bit(tmp_path):
@@ -243,28 +250,28 @@ def test_save_round_trips_every_bit(tmp_path):
     p = tmp_path / "defaults.json"
     g = {"six-step": [0.018310122042712682, 19.42655858998085],
          "foc": [0.034848933441070366 * (1 + 3e-16), 14.235706368546156]}  # fmt: skip
-    assert s1.save_speed_defaults(g, p)["written"]
-    back = s1.load_speed_defaults(p)
+    assert defaults.save_speed_defaults(g, p)["written"]
+    back = defaults.load_speed_defaults(p)
     assert all(back[s] == g[s] for s in g)  # ==, not allclose
 
 
 # --- the shipped defaults: compared by the course, changed by one command only --------
 def test_compare_speed_defaults_within_the_machine_tolerance(tmp_path):
     p = tmp_path / "defaults.json"
-    s1.save_speed_defaults({"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}, p)
+    defaults.save_speed_defaults({"six-step": [0.02, 20.0], "foc": [0.03, 12.0]}, p)
     before = p.read_bytes()
-    near = 1 + 0.5 * s1.DEFAULTS_RTOL  # a last-digit difference between machines, and more
-    far = 1 + 2.0 * s1.DEFAULTS_RTOL
-    c = s1.compare_speed_defaults({"six-step": [0.02 * near, 20.0 / near],
+    near = 1 + 0.5 * defaults.DEFAULTS_RTOL  # a last-digit difference between machines, and more
+    far = 1 + 2.0 * defaults.DEFAULTS_RTOL
+    c = defaults.compare_speed_defaults({"six-step": [0.02 * near, 20.0 / near],
                                    "foc": [0.03, 12.0 * far]}, p)  # fmt: skip
     assert c["six-step"]["agree"] and not c["foc"]["agree"]
-    np.testing.assert_allclose(c["foc"]["rel_diff"], [0.0, 2.0 * s1.DEFAULTS_RTOL], rtol=1e-9)
+    np.testing.assert_allclose(c["foc"]["rel_diff"], [0.0, 2.0 * defaults.DEFAULTS_RTOL], rtol=1e-9)
     assert c["foc"]["shipped"] == [0.03, 12.0] and c["foc"]["new"] == [0.03, 12.0 * far]
-    missing = s1.compare_speed_defaults({"foc": [0.03, 12.0]}, tmp_path / "none.json")
+    missing = defaults.compare_speed_defaults({"foc": [0.03, 12.0]}, tmp_path / "none.json")
     assert not missing["foc"]["agree"] and missing["foc"]["shipped"] is None
     assert p.read_bytes() == before  # comparing never writes
     # the tolerance covers the 7th digit and no more than a relative 1e-4
-    assert 1e-6 < s1.DEFAULTS_RTOL <= 1e-4
+    assert 1e-6 < defaults.DEFAULTS_RTOL <= 1e-4
 
 
 def test_refine_speed_defaults_uses_the_shipped_settings(monkeypatch):
@@ -283,16 +290,14 @@ def test_refine_speed_defaults_uses_the_shipped_settings(monkeypatch):
 
 
 @pytest.fixture
-def design_cli(tmp_path, monkeypatch):
+def design_cli(tmp_path, monkeypatch, fresh_defaults):
     """``python -m bldc_course design`` with a fast fake refinement and a temporary copy of
     the package's defaults file in its place (the real one is only read)."""
     cli = importlib.import_module("bldc_course.cli")
-    sim = importlib.import_module("bldc_course.simulate")
     pkg = tmp_path / "defaults.json"
-    pkg.write_bytes(Path(sim.DEFAULTS_FILE).read_bytes())
-    monkeypatch.setattr(sim, "DEFAULTS_FILE", pkg)
-    monkeypatch.setattr(sim, "_DESIGN_CACHE", {})
-    shipped = s1.load_speed_defaults(pkg)
+    pkg.write_bytes(Path(defaults.DEFAULTS_FILE).read_bytes())
+    monkeypatch.setattr(defaults, "DEFAULTS_FILE", pkg)
+    shipped = defaults.load_speed_defaults(pkg)
     refined = {s: np.array(g) for s, g in shipped.items()}
     margins = {"phase_margin_deg": 45.0, "gain_margin_db": 8.0}
     monkeypatch.setattr(s1, "refine_speed_pi", lambda scheme, **kw: SimpleNamespace(
@@ -317,16 +322,17 @@ def test_design_command_compares_and_writes_nothing_without_write(design_cli, ca
 
 def test_design_command_write_stores_only_what_changed(design_cli, tmp_path, capsys):
     d = design_cli
-    d.refined["six-step"] = d.refined["six-step"] * (1 + 0.1 * s1.DEFAULTS_RTOL)  # last digits
+    last_digits = 1 + 0.1 * defaults.DEFAULTS_RTOL
+    d.refined["six-step"] = d.refined["six-step"] * last_digits
     d.refined["foc"] = d.refined["foc"] * [1.01, 1.0]
     assert d.main(["design", "--write", "--no-progress"]) == 0
     out = capsys.readouterr()
     assert "wrote" in out.out and out.err == ""
-    now = s1.load_speed_defaults(d.pkg)
+    now = defaults.load_speed_defaults(d.pkg)
     assert now["six-step"] == d.shipped["six-step"]  # within DEFAULTS_RTOL: kept as shipped
     assert now["foc"] == list(d.refined["foc"])
     data = json.loads(d.pkg.read_text())
-    assert data["foc"]["source"] == s1.DEFAULTS_SOURCE
+    assert data["foc"]["source"] == defaults.DEFAULTS_SOURCE
     # a second run finds its own gains: agrees, writes nothing
     before = d.pkg.read_bytes()
     assert d.main(["design", "--write", "--no-progress"]) == 0
@@ -334,7 +340,7 @@ def test_design_command_write_stores_only_what_changed(design_cli, tmp_path, cap
     # another file, given by --defaults, is written instead of the package's
     other = tmp_path / "sub" / "other.json"
     assert d.main(["design", "--write", "--no-progress", "--defaults", str(other)]) == 0
-    assert s1.load_speed_defaults(other) == {s: list(g) for s, g in d.refined.items()}
+    assert defaults.load_speed_defaults(other) == {s: list(g) for s, g in d.refined.items()}
     assert d.pkg.read_bytes() == before
 
 

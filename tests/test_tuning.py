@@ -587,7 +587,7 @@ def test_make_evaluator_on_the_real_simulator():
     sim = pytest.importorskip("bldc_course.simulate")
     if not hasattr(sim, "simulate"):
         pytest.skip("bldc_course.simulate.simulate not available yet")
-    from bldc_course.simulate import default_position_bounds
+    from bldc_course.defaults import default_position_bounds
 
     bounds = default_position_bounds("six-step")
     ev = make_evaluator("six-step", inverter="average", duration=0.2)

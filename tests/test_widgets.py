@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from bldc_course import stage1, widgets
+from bldc_course import design, stage1, widgets
 
 # --------------------------------------------------------------------------------------
 # the speed PI (lecture 3)
@@ -22,7 +22,7 @@ SHORT = stage1.SpeedScenario(steps=((0.001, 30.0), (0.008, 50.0)), load_time=0.0
 
 @pytest.fixture(scope="module")
 def model():
-    return stage1.SpeedLoopModel("six-step")
+    return design.SpeedLoopModel("six-step")
 
 
 def test_speed_pi_panel_builds_and_updates(model):
