@@ -13,6 +13,10 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
 * import plus first simulation with a warm numba cache, in a fresh interpreter;
 * closed loop (cascaded position control on the default trajectory), when available;
 * the compiled kernel alone on the arrays of some of these jobs (minimum of the repeats);
+* one closed-loop call as a widget makes it: p50 and p90 of 30 calls on a quiet machine
+  and with the other core kept busy by a spinning process;
+* the first run's compilation: import and one closed loop of each scheme with an empty
+  numba cache, in a fresh interpreter;
 * lecture 3's speed-PI panel: the redraw after a slider move (ms, median and 90th
   percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it).
 
@@ -93,7 +97,6 @@ def bench_kernel_only(results):
     from bldc_course.simulate import default_trajectory, simulate
 
     numba.set_num_threads(1)
-    orig = K.run_batch
     jobs = {
         "six-step switching": lambda: run_open_loop("six-step", duration=1.0, **OPEN),
         "six-step average": lambda: run_open_loop(
@@ -103,15 +106,19 @@ def bench_kernel_only(results):
         "closed loop foc": lambda: simulate("foc", trajectory=default_trajectory()),
     }
     for name, job in jobs.items():
+        # a single candidate calls run_one, a batch run_batch: capture whichever runs
         captured = []
-        K.run_batch = lambda *a, _c=captured: (_c.append(a), orig(*a))[1]
+        originals = {n: getattr(K, n) for n in ("run_one", "run_batch")}
+        for n, fn in originals.items():
+            setattr(K, n, lambda *a, _f=fn, _c=captured: (_c.append((_f, a)), _f(*a))[1])
         try:
             job()
         finally:
-            K.run_batch = orig
-        args = captured[0]
+            for n, fn in originals.items():
+                setattr(K, n, fn)
+        fn, args = captured[0]
         dur = args[3].shape[0] * args[0][K.P_T]
-        t = min_time(lambda a=args: orig(*a))
+        t = min_time(lambda f=fn, a=args: f(*a))
         results[f"kernel only: {name}, 1 cand, 1 core (min)"] = per_sim_second(t, dur)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
@@ -180,6 +187,65 @@ def bench_closed_loop(results):
         results[f"closed loop {scheme}, batch speed-up vs 10 single calls"] = t1 / t10
 
 
+def _spinner():
+    """A process that keeps one core busy (a stand-in for another tenant or a browser)."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def bench_single_call(results, calls=30):
+    """One closed-loop six-step call (the default 0.6 s trajectory, one candidate, the
+    threads numba would use), as a widget or a student's cell makes it: p50 and p90 of
+    ``calls`` calls (ms per call) on a quiet machine and with the other core kept busy by
+    a spinning process, and the ratio of the busy p50 to the quiet p50."""
+    from bldc_course.simulate import default_trajectory, simulate
+
+    traj = default_trajectory()
+    simulate("six-step", trajectory=traj)  # warm
+
+    def sample():
+        ts = []
+        for _ in range(calls):
+            t0 = time.perf_counter()
+            simulate("six-step", trajectory=traj)
+            ts.append(1e3 * (time.perf_counter() - t0))
+        return float(np.percentile(ts, 50)), float(np.percentile(ts, 90))
+
+    quiet = sample()
+    spin = _spinner()
+    try:
+        time.sleep(0.2)
+        busy = sample()
+    finally:
+        spin.kill()
+        spin.wait()
+    for label, (p50, p90) in (("quiet", quiet), ("other core busy", busy)):
+        results[f"single closed-loop six-step call, {label}, p50 (ms)"] = p50
+        results[f"single closed-loop six-step call, {label}, p90 / p50"] = p90 / p50
+    results["single closed-loop six-step call, busy p50 / quiet p50"] = busy[0] / quiet[0]
+
+
+def bench_compile(results):
+    """First run in a fresh environment: import and one closed-loop simulation of each
+    scheme with an empty numba cache (the compilation a student's first cell pays),
+    then the same with the cache it left (s)."""
+    import tempfile
+
+    code = (
+        "import time; t0 = time.perf_counter();"
+        "from bldc_course.simulate import simulate;"
+        "simulate('six-step', duration=0.05); simulate('foc', duration=0.05);"
+        "print(time.perf_counter() - t0)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, BLDC_COURSE_CACHE=cache)
+        for label in ("empty numba cache", "warm numba cache"):
+            out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                                 env=env)  # fmt: skip
+            results[f"import + first closed loop of each scheme, {label} (s)"] = float(
+                out.stdout.decode().split()[-1]
+            )
+
+
 def bench_widget_redraw(results, moves=REDRAW_MOVES):
     """Lecture 3's speed-PI panel (six-step, the shipped gains as its preset): ``moves``
     programmatic slider moves (``set_gains``, kp by factors 1/1.5 to 1.5), each one
@@ -214,6 +280,9 @@ TARGETS = {
     "closed loop six-step switching, 1 cand, 1 core": "<= 3",
     "closed loop foc switching, 1 cand, 1 core": "<= 6",
     "closed loop six-step, batch speed-up vs 10 single calls": ">= 1.7",
+    "single closed-loop six-step call, busy p50 / quiet p50": "<= 1.3",
+    "single closed-loop six-step call, quiet, p90 / p50": "<= 1.3",
+    "single closed-loop six-step call, other core busy, p90 / p50": "<= 1.3",
     "closed loop foc, batch speed-up vs 10 single calls": ">= 1.7",
     "NSGA-II six-step + FOC, pop 10, 30 gen (s)": "< 20 s",
     f"speed-PI panel redraw, six-step, p90 of {REDRAW_MOVES} moves (ms)": "< 1000 ms",
@@ -225,7 +294,7 @@ def figure(k, v):
     if isinstance(v, dict):
         rest = " / ".join(f"{p} {x:.0f}" for p, x in v.items() if p != "total")
         return f"{v['total']:.0f} ({rest})"
-    unit = "" if ("(s)" in k or "speed-up" in k) else " ms/s"
+    unit = "" if ("(s)" in k or "(ms)" in k or "speed-up" in k or " / " in k) else " ms/s"
     return f"{v:.3g}{unit}"
 
 
@@ -264,14 +333,16 @@ def main():
     bench_reference_tools(results)
     bench_startup(results)
     bench_closed_loop(results)
+    bench_single_call(results)
     bench_tuning(results)
     bench_widget_redraw(results)
+    bench_compile(results)
     ref = results["six-step average, 1 cand, 1 core"]
     print(f"{'job':62s} {'ms per simulated s':>20s}")
     for k, v in results.items():
         if isinstance(v, dict):
             print(f"{k:62s} {figure(k, v):>20s}")
-        elif "(s)" in k or "speed-up" in k:
+        elif "(s)" in k or "(ms)" in k or "speed-up" in k or " / " in k:
             print(f"{k:62s} {v:20.3g}")
         else:
             print(f"{k:62s} {v:20.3g}   ({v / ref:6.1f} x our average model)")
