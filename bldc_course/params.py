@@ -151,18 +151,8 @@ class MotorPars:
         return replace(self, **{k: getattr(self, k) * v for k, v in factors.items()})
 
     def as_dict(self) -> dict:
-        """Fields as a plain dict (SI).
-
-        Every field is a number or a string, so a shallow copy is the whole copy
-        (``dataclasses.asdict`` deep-copies: 20 us a call, 7 % of the Python
-        around a closed-loop simulation). Made once per instance (it is frozen) and
-        copied for each caller.
-        """
-        d = self.__dict__.get("_as_dict")
-        if d is None:
-            d = {f.name: getattr(self, f.name) for f in fields(self)}
-            object.__setattr__(self, "_as_dict", d)  # not a field: eq, hash, repr ignore it
-        return dict(d)
+        """Fields as a plain dict (SI): numbers and strings, a new dict on every call."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True)
