@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from .objectives import safe_objectives
+from .params import ParameterError
 
 try:  # pymoo is needed to run NSGA-II, not to load or inspect a saved run
     from pymoo.core.problem import Problem as _PymooProblem
@@ -97,6 +98,8 @@ _MIN_POP = 4
 _REF_MARGIN = 0.1
 # Normalised distance below which a front counts as a straight line (select_solutions).
 _STRAIGHT_TOL = 1e-9
+# Elementwise comparisons per block in _non_dominated_mask (a few MiB of bools).
+_BLOCK = 2**22
 
 
 # ======================================================================================
@@ -352,12 +355,20 @@ def hypervolume(F, ref):
 # Internal front and archive helpers (vectorised)
 # ======================================================================================
 def _non_dominated_mask(F):
-    """Bool mask of the rows of ``F`` that no other row dominates."""
-    if len(F) == 0:
-        return np.zeros(0, dtype=bool)
-    le = np.all(F[None, :, :] <= F[:, None, :], axis=2)  # [i, j]: F[j] <= F[i]
-    lt = np.any(F[None, :, :] < F[:, None, :], axis=2)
-    return ~np.any(le & lt, axis=1)
+    """Bool mask of the rows of ``F`` that no other row dominates.
+
+    Compared in blocks of rows (at most ``_BLOCK`` comparisons at a time), so an
+    archive of many thousand points needs a few MiB, not ``n^2`` bytes at once.
+    """
+    n = len(F)
+    out = np.zeros(n, dtype=bool)
+    step = max(1, _BLOCK // max(n * F.shape[1], 1)) if n else 1
+    for s in range(0, n, step):
+        B = F[s : s + step, None, :]
+        le = np.all(F[None, :, :] <= B, axis=2)  # [i, j]: F[j] <= F[s + i]
+        lt = np.any(F[None, :, :] < B, axis=2)
+        out[s : s + step] = ~np.any(le & lt, axis=1)
+    return out
 
 
 def _front_order(X, F):
@@ -546,6 +557,10 @@ class TuningRun:
         Package versions (python, numpy, pymoo, moocore, bldc_course).
     date : str
         ISO 8601 UTC time the run finished.
+    interrupted : bool
+        True for a partial run: :func:`tune` was interrupted (Ctrl-C) and the run holds
+        only the generations finished before (``settings["n_gen_done"]`` of
+        ``settings["n_gen"]``); its front is that of the last finished generation.
     """
 
     X: np.ndarray
@@ -563,6 +578,7 @@ class TuningRun:
     seed: int | None = None
     versions: dict = field(default_factory=dict)
     date: str = ""
+    interrupted: bool = False
 
     @property
     def n_eval(self):
@@ -640,7 +656,11 @@ def make_evaluator(scheme="six-step", **simulate_kwargs):
     -------
     callable
         ``evaluate(X) -> (f1 (rad s), f2 (-), failed (bool))``, with attributes
-        ``scheme``, ``simulate_kwargs`` and ``description`` (recorded in the run settings).
+        ``scheme``, ``simulate_kwargs``, ``description`` (recorded in the run settings)
+        and ``check_batch(n)``, which raises the
+        :class:`~bldc_course.params.ParameterError` ``simulate`` would raise for a batch
+        of ``n`` candidates too large for memory, without simulating (:func:`tune` calls
+        it before the first generation).
     """
     if scheme not in ("six-step", "foc"):
         raise ValueError(f"scheme = {scheme!r}: allowed is 'six-step' or 'foc'")
@@ -659,8 +679,33 @@ def make_evaluator(scheme="six-step", **simulate_kwargs):
         failed = np.asarray(obj["failed"], dtype=bool).reshape(-1)
         return f1, f2, failed
 
+    sizes = []
+
+    def check_batch(n):
+        import importlib
+
+        S = importlib.import_module("bldc_course.simulate")  # the module, not the function
+        if not sizes:  # (n_out, n_per) of one simulation, as simulate computes them
+            try:
+                drive = kwargs.get("drive") or S.DrivePars()
+                dt_out = float(kwargs.get("dt_out", _default_arg(S.simulate, "dt_out")))
+                duration = kwargs.get("duration")
+                if duration is None:
+                    traj = kwargs.get("trajectory")
+                    if traj is None:
+                        traj = S.default_trajectory(seed=kwargs.get("seed", 0))
+                    duration = traj.duration
+                n_per = S._check_duration(duration, drive)
+                n_out = int(math.floor(n_per * drive.T_pwm / dt_out + 1e-9)) + 1
+            except (TypeError, ValueError, AttributeError, KeyError, ArithmeticError):
+                return  # bad settings: simulate refuses them on its first call, in its words
+            sizes.append((n_out, n_per))
+        n_out, n_per = sizes[0]
+        S._check_memory(int(n), n_out, n_per)
+
     evaluate.scheme = scheme
     evaluate.simulate_kwargs = kwargs
+    evaluate.check_batch = check_batch
     shown = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
     evaluate.description = f"bldc_course.simulate.simulate({scheme!r}, position_gains=X" + (
         f", {shown})" if shown else ")"
@@ -685,6 +730,70 @@ def _versions():
 
 def _now():
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _default_arg(fn, name):
+    import inspect
+
+    return inspect.signature(fn).parameters[name].default
+
+
+#: Memory of pymoo's NSGA2 per generation, bytes per ``pop_size**2``: its duplicate check
+#: holds a distance matrix of the offspring against themselves and the population
+#: (float64) and the indices of its upper triangle; measured 18 B on pymoo 0.6.2
+#: (tracemalloc, pop_size 2000-4000), with a margin.
+_PYMOO_BYTES_PER_POP2 = 24.0
+#: ... and bytes per candidate (pymoo's Individual objects of parents and offspring).
+_PYMOO_BYTES_PER_POP = 8192.0
+
+
+def _check_population_memory(pop_size, evaluator):
+    """Refuse a population too large for memory before anything is allocated.
+
+    The limit is the simulator's (:data:`bldc_course.simulate.MEMORY_SHARE` of the
+    physical memory): NSGA-II's own arrays grow as ``pop_size**2``, and an evaluator with
+    a ``check_batch(n)`` method (:func:`make_evaluator`'s) is asked whether it can
+    simulate ``pop_size`` candidates in one batch. The message gives the largest
+    population that passes both.
+    """
+    import importlib
+
+    try:  # the simulator's limit (a stand-in simulator, as in the tests, may lack it)
+        S = importlib.import_module("bldc_course.simulate")
+        share, phys = S.MEMORY_SHARE, S._physical_memory()
+    except (ImportError, AttributeError):
+        share, phys = 0.5, None
+    limit = share * phys if phys else 4.0 * 2**30  # simulate's fallback too
+    check_batch = getattr(evaluator, "check_batch", None)
+
+    def reason(n):
+        need = _PYMOO_BYTES_PER_POP2 * n * n + _PYMOO_BYTES_PER_POP * n
+        if need > limit:
+            return (
+                f"NSGA-II would need about {need / 2**30:.1f} GiB for a population of {n} "
+                f"(pymoo's duplicate check holds {n} x {n} distances); allowed is "
+                f"{limit / 2**30:.1f} GiB ({share:g} of this machine's memory)"
+            )
+        if callable(check_batch):
+            try:
+                check_batch(n)
+            except ParameterError as err:
+                return f"each generation simulates the population in one batch, and {err}"
+        return None
+
+    why = reason(pop_size)
+    if why is None:
+        return
+    lo, hi = _MIN_POP, pop_size  # reason(hi) is not None
+    if reason(lo) is not None:
+        raise ParameterError(f"pop_size = {pop_size}: even pop_size = {lo} does not fit: {why}")
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if reason(mid) is None else (lo, mid)
+    raise ParameterError(
+        f"pop_size = {pop_size}: too large for this machine's memory: {why}; the largest "
+        f"population that fits is pop_size = {lo}"
+    )
 
 
 def tune(
@@ -718,6 +827,20 @@ def tune(
     candidate (normally the initial population) as ``F_max + 0.1 max(|F_max|, F_max -
     F_min)`` per objective, i.e. ``1.1 F_max`` for positive objectives. Generations before
     it have hypervolume 0; points not strictly better than the reference add nothing.
+
+    Interrupting (Ctrl-C, ``KeyboardInterrupt``) keeps the work done: the run is returned
+    with the generations finished so far, flagged ``run.interrupted = True`` (and
+    ``settings["interrupted"]``, ``settings["n_gen_done"] < settings["n_gen"]``), with a
+    ``RuntimeWarning``; :func:`save_run` and :func:`load_run` keep the flag. A generation
+    interrupted half-way is dropped whole (its evaluations too). Only an interrupt before
+    the first generation has finished is raised again (there is nothing to keep).
+
+    Before anything is allocated, a population too large for memory is refused: pymoo's
+    duplicate check grows as ``pop_size**2`` (about 24 B each), and an evaluator with a
+    ``check_batch(n)`` method (:func:`make_evaluator`'s) is asked whether one batch of
+    ``pop_size`` simulations fits; the limit is the simulator's
+    (:data:`bldc_course.simulate.MEMORY_SHARE` of the physical memory) and the message
+    names the largest population that fits.
 
     Parameters
     ----------
@@ -758,13 +881,18 @@ def tune(
     Returns
     -------
     TuningRun
-        Final front, history, evaluations, settings, seed and versions.
+        Final front, history, evaluations, settings, seed and versions; a partial run
+        (``interrupted``) after Ctrl-C.
 
     Raises
     ------
     ValueError
         On bad bounds, ``pop_size < 4``, ``n_gen < 1``, operator settings out of range,
-        a bad reference point, or an evaluator returning the wrong shapes.
+        a bad reference point, or an evaluator returning the wrong shapes;
+        :class:`~bldc_course.params.ParameterError` (a ValueError) for a population too
+        large for this machine's memory.
+    KeyboardInterrupt
+        If interrupted before the first generation has finished.
     """
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.operators.crossover.sbx import SBX
@@ -787,6 +915,7 @@ def tune(
     ref = None if ref_point is None else _check_ref(ref_point)
     if on_generation is not None and not callable(on_generation):
         raise TypeError(f"on_generation = {on_generation!r}: must be callable or None")
+    _check_population_memory(pop_size, evaluator)
 
     algorithm = NSGA2(
         pop_size=pop_size,
@@ -803,10 +932,12 @@ def tune(
         bar = tqdm(total=n_gen, desc="NSGA-II", unit="gen")
 
     history = []
+    marks = []  # per finished generation: (log entries, ref, ref_source) up to it
     AX, AF = np.zeros((0, 3)), np.zeros((0, 2))
     ref_source = "given" if ref is not None else None
     n_logged = 0
     k = 0
+    interrupted = False
     try:
         while algorithm.has_next():
             algorithm.next()
@@ -836,17 +967,32 @@ def tune(
                 hv_population=hv_pop,
                 hv_archive=hv_arc,
             )
-            history.append(gen)
+            marks.append((n_logged, ref, ref_source))
+            history.append(gen)  # generation k is finished from here on
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(n_eval=problem.n_eval, hv=f"{hv_arc:.4g}", front=len(front))
             if on_generation is not None:
                 on_generation(gen)
+    except KeyboardInterrupt:
+        if not history:
+            raise  # not one generation finished: nothing to keep
+        interrupted = True
     finally:
         if bar is not None:
             bar.close()
 
     last = history[-1]
+    # the state of the last finished generation (an interrupted one may have evaluated)
+    n_logged, ref, ref_source = marks[len(history) - 1]
+    log = problem.log[:n_logged]
+    if interrupted:
+        warnings.warn(
+            f"tune: interrupted after {len(history)} of {n_gen} generations; the run returned "
+            f"holds the {len(history)} finished (run.interrupted is True)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     if len(last.front) == 0:
         warnings.warn(
             "tune: no feasible candidate was found (every simulation failed); the front is "
@@ -858,13 +1004,14 @@ def tune(
         ref = np.array([np.nan, np.nan])
         ref_source = "none: no feasible candidate"
     gen_of_eval = np.concatenate(
-        [np.full(len(Xn), i + 1, dtype=int) for i, (Xn, _, _) in enumerate(problem.log)]
+        [np.full(len(Xn), i + 1, dtype=int) for i, (Xn, _, _) in enumerate(log)]
     )
     settings = {
         "algorithm": "pymoo NSGA2",
         "pop_size": pop_size,
         "n_gen": n_gen,
         "n_gen_done": len(history),
+        "interrupted": interrupted,
         "n_offsprings": pop_size,
         "sampling": "FloatRandomSampling",
         "selection": "binary tournament: constraint violation, dominance, crowding distance",
@@ -885,19 +1032,20 @@ def tune(
     return TuningRun(
         X=last.X[last.front],
         F=last.F[last.front],
-        archive_X=AX,
-        archive_F=AF,
+        archive_X=last.archive_X,
+        archive_F=last.archive_F,
         history=history,
         eval_generation=gen_of_eval,
-        eval_X=np.vstack([Xn for Xn, _, _ in problem.log]),
-        eval_F=np.vstack([Fn for _, Fn, _ in problem.log]),
-        eval_failed=np.concatenate([fl for _, _, fl in problem.log]),
+        eval_X=np.vstack([Xn for Xn, _, _ in log]),
+        eval_F=np.vstack([Fn for _, Fn, _ in log]),
+        eval_failed=np.concatenate([fl for _, _, fl in log]),
         bounds=(xl, xu),
         ref_point=ref,
         settings=settings,
         seed=seed,
         versions=_versions(),
         date=_now(),
+        interrupted=interrupted,
     )
 
 
@@ -1025,20 +1173,115 @@ def _write_csv(path, header, columns, integer=()):
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def _read_csv(path, header):
-    """Read a file written by :func:`_write_csv`; check its header; return (n, k) floats."""
+#: ``settings.json["format"]`` of the files :func:`save_run` writes.
+_RUN_FORMAT = "bldc_course.tuning run, version 1"
+_NOT_SAVED = "not a folder written by save_run?"
+
+
+def _read_text(path, what):
+    """The text of ``path``; a missing or binary file is refused naming it."""
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: missing (not a folder written by save_run?)")
-    lines = path.read_text(encoding="utf-8").splitlines()
+        raise FileNotFoundError(f"{path}: missing ({_NOT_SAVED})")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(
+            f"{path}: not a text file (binary data, e.g. a pickle); expected {what} as "
+            "written by save_run"
+        ) from None
+
+
+def _read_csv(path, header, integer=()):
+    """Read a file written by :func:`_write_csv` into an (n, k) float array.
+
+    Refused (ValueError naming the file and line): a binary file, another header, a row
+    with another number of fields, a field that is not a number, NaN or inf (save_run
+    writes none), and a non-whole number in the columns ``integer``.
+    """
+    lines = _read_text(path, f"a CSV table with header {','.join(header)!r}").splitlines()
     expected = ",".join(header)
     if not lines or lines[0].strip() != expected:
         got = lines[0] if lines else "(empty file)"
         raise ValueError(f"{path}: header is {got!r}, expected {expected!r}")
-    rows = [ln.split(",") for ln in lines[1:] if ln.strip()]
-    for i, row in enumerate(rows):
+    rows = []
+    for i, ln in enumerate(lines[1:], start=2):
+        if not ln.strip():
+            continue
+        row = ln.split(",")
         if len(row) != len(header):
-            raise ValueError(f"{path}, line {i + 2}: {len(row)} fields, expected {len(header)}")
-    return np.array([[float(v) for v in row] for row in rows], dtype=float).reshape(-1, len(header))
+            raise ValueError(f"{path}, line {i}: {len(row)} fields, expected {len(header)}")
+        try:
+            vals = [float(v) for v in row]
+        except ValueError:
+            raise ValueError(
+                f"{path}, line {i}: {ln.strip()!r} holds a field that is not a number; "
+                f"expected {len(header)} numbers ({expected})"
+            ) from None
+        for j, v in enumerate(vals):
+            if not math.isfinite(v):
+                raise ValueError(
+                    f"{path}, line {i}: {header[j]} = {row[j].strip()}; expected finite "
+                    "numbers (save_run writes no NaN or inf)"
+                )
+            if j in integer and v != int(v):
+                raise ValueError(
+                    f"{path}, line {i}: {header[j]} = {row[j].strip()}; expected a whole number"
+                )
+        rows.append(vals)
+    return np.array(rows, dtype=float).reshape(-1, len(header))
+
+
+def _read_settings(path):
+    """``settings.json`` as a dict, checked for what :func:`load_run` needs."""
+    what = "the JSON settings of a run"
+    try:
+        meta = json.loads(_read_text(path, what))
+    except json.JSONDecodeError as err:
+        raise ValueError(
+            f"{path}: not valid JSON ({err.msg}, line {err.lineno} column {err.colno}); "
+            f"expected {what} as written by save_run"
+        ) from None
+    if not isinstance(meta, dict) or meta.get("format") != _RUN_FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise ValueError(
+            f"{path}: format is {got!r}; expected {_RUN_FORMAT!r} ({what}, {_NOT_SAVED})"
+        )
+    missing = [k for k in ("settings", "bounds", "ref_point") if k not in meta]
+    if missing:
+        raise ValueError(
+            f"{path}: no {', '.join(repr(k) for k in missing)}; expected the keys 'settings', "
+            "'bounds' and 'ref_point' of a run written by save_run"
+        )
+    if not isinstance(meta["settings"], dict):
+        raise ValueError(f"{path}: 'settings' is {meta['settings']!r}; expected a JSON object")
+    b = meta["bounds"]
+    try:
+        bounds = _check_bounds((b["xl"], b["xu"]))
+    except (TypeError, KeyError, ValueError) as err:
+        raise ValueError(
+            f"{path}: 'bounds' = {b!r} ({err}); expected {{'xl': [kp, ki, kd], 'xu': "
+            "[kp, ki, kd]}, finite, xl < xu"
+        ) from None
+    try:
+        ref = np.array([float(v) for v in meta["ref_point"]], dtype=float)
+    except (TypeError, ValueError):
+        ref = None
+    if (
+        ref is None
+        or ref.shape != (2,)
+        or (not np.all(np.isfinite(ref)) and not np.all(np.isnan(ref)))
+    ):
+        raise ValueError(
+            f"{path}: 'ref_point' = {meta['ref_point']!r}; expected 2 finite numbers "
+            "[f1 (rad s), f2 (-)] (or 2 NaN for a run without a feasible candidate)"
+        )
+    s = meta["settings"]
+    for key, lo in (("pop_size", _MIN_POP), ("n_gen", 1), ("n_gen_done", 1)):
+        if key in s and not (_is_int(s[key]) and s[key] >= lo):
+            raise ValueError(
+                f"{path}: settings {key} = {s[key]!r}; expected a whole number >= {lo}"
+            )
+    return meta, bounds, ref
 
 
 def _jsonable(obj):
@@ -1060,6 +1303,109 @@ def _jsonable(obj):
     return repr(obj)
 
 
+def _check_folder(folder, overwrite):
+    """Refuse a destination that is a file, or a non-empty folder without ``overwrite``."""
+    if folder.exists() and not folder.is_dir():
+        raise FileExistsError(
+            f"{folder} exists and is a file, not a folder: choose a new or empty folder"
+        )
+    if folder.is_dir() and any(folder.iterdir()) and not overwrite:
+        raise FileExistsError(
+            f"{folder} exists and is not empty; refusing to overwrite it. Pass "
+            "overwrite=True to replace its files, or choose another folder."
+        )
+
+
+def _prepare_folder(folder, overwrite=False):
+    """Make sure :func:`save_run` can write to ``folder``, before a run is made.
+
+    The checks of :func:`save_run`, then the folder is created (with its parents) and a
+    temporary file is written in it and removed, so that a folder that cannot be made or
+    written is refused before the first generation, not after the last.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The destination.
+    overwrite : bool
+        As :func:`save_run`.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The topmost folder this call created (to remove it again if no run is saved
+        after all, see :func:`_remove_created`), or None if ``folder`` existed.
+
+    Raises
+    ------
+    OSError
+        ``FileExistsError`` as :func:`save_run`; another ``OSError`` (``strerror`` saying
+        what failed and why, ``filename`` the folder) if it cannot be created or written.
+    """
+    import tempfile
+
+    folder = Path(folder)
+    _check_folder(folder, overwrite)
+    top = None
+    for p in [folder, *folder.parents]:
+        if p.exists():
+            break
+        top = p
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise type(err)(
+            err.errno, f"cannot create the folder ({err.strerror or err})", str(folder)
+        ) from None
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-") as fh:
+            fh.write(b"bldc_course")
+            fh.flush()
+    except OSError as err:
+        _remove_created(folder, top)
+        raise type(err)(
+            err.errno, f"cannot write in the folder ({err.strerror or err})", str(folder)
+        ) from None
+    return top
+
+
+def _remove_created(folder, top):
+    """Remove the empty folders from ``folder`` up to ``top`` (made by _prepare_folder)."""
+    if top is None:
+        return
+    folder, top = Path(folder), Path(top)
+    for p in [folder, *folder.parents]:
+        try:
+            p.rmdir()  # only if empty
+        except OSError:
+            return
+        if p == top:
+            return
+
+
+def _save_or_rescue(run, folder, overwrite=False):
+    """:func:`save_run`, and if that fails for any reason, into a new temporary folder.
+
+    Returns
+    -------
+    tuple
+        ``(path, error)``: the folder the run was saved to and None, or the rescue folder
+        (``bldc_course-unsaved-run-*`` in the system's temporary folder) and the error of
+        the first attempt. ``path`` is None if the rescue failed as well.
+    """
+    import tempfile
+
+    try:
+        return save_run(run, folder, overwrite=overwrite), None
+    except (OSError, ValueError) as err:
+        first = err
+    try:
+        rescue = Path(tempfile.mkdtemp(prefix="bldc_course-unsaved-run-"))
+        return save_run(run, rescue), first
+    except (OSError, ValueError):
+        return None, first
+
+
 def save_run(run, folder, overwrite=False, figures=None, dpi=150):
     """Write a run to ``folder``: CSV tables, ``settings.json`` and optional PNG figures.
 
@@ -1073,7 +1419,8 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
     * ``evaluations.csv``: ``generation,kp,ki,kd,iae,thd,failed``, every evaluated
       candidate in evaluation order (from which :func:`load_run` rebuilds the archives).
     * ``settings.json``: settings, seed, bounds, reference point, package versions, the
-      run's date and the save date.
+      run's date and the save date, the number of evaluations and of front solutions,
+      and whether the run was interrupted (a partial run); written last.
     * ``<name>.png`` for each entry of ``figures``, via ``fig.savefig``.
 
     Parameters
@@ -1101,17 +1448,13 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
         If ``folder`` exists, is not empty and ``overwrite`` is False, or is a file.
     ValueError
         On a bad figure name or an object without ``savefig``.
+    OSError
+        If the folder cannot be created or written.
     """
     if not isinstance(run, TuningRun):
         raise ValueError(f"run is {type(run).__name__}: must be a TuningRun")
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise FileExistsError(f"{folder} exists and is a file, not a folder")
-    if folder.is_dir() and any(folder.iterdir()) and not overwrite:
-        raise FileExistsError(
-            f"{folder} exists and is not empty; refusing to overwrite it. Pass "
-            "overwrite=True to replace its files, or choose another folder."
-        )
+    _check_folder(folder, overwrite)
     figures = {} if figures is None else dict(figures)
     for name, fig in figures.items():
         if (
@@ -1160,7 +1503,7 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
     )
     xl, xu = run.bounds
     meta = {
-        "format": "bldc_course.tuning run, version 1",
+        "format": _RUN_FORMAT,
         "settings": run.settings,
         "seed": run.seed,
         "bounds": {
@@ -1174,6 +1517,8 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
         "date": run.date,
         "saved": _now(),
         "n_eval": run.n_eval,
+        "n_pareto": int(len(run.F)),
+        "interrupted": bool(run.interrupted),
         "figures": sorted(f"{name}.png" for name in figures),
     }
     (folder / "settings.json").write_text(
@@ -1184,12 +1529,27 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
     return folder
 
 
+def _same_rows(a, b):
+    return a.shape == b.shape and np.array_equal(a, b)
+
+
 def load_run(folder):
     """Read a run written by :func:`save_run` back into a :class:`TuningRun`.
 
     The front, the populations, the evaluations and the hypervolumes are read as saved
     (to the bit); each generation's front and archive are rebuilt from them by the same
     code :func:`tune` uses, so plots of the front and the history need no re-run.
+
+    The files are checked against each other, so an edited, truncated or foreign file
+    is refused rather than loaded as a different run: every number finite; the
+    generations of ``history.csv`` 1, 2, ... and as many as ``settings.json`` says
+    (``n_gen``, or ``n_gen_done`` of a partial run); its evaluation counts those of
+    ``evaluations.csv``; ``pareto.csv`` the front of the last generation of
+    ``populations.csv``, row for row; and each generation's hypervolumes those of its
+    rebuilt front and archive.
+
+    A partial run (:func:`tune` interrupted) loads with ``interrupted = True`` and a
+    ``RuntimeWarning`` saying how many generations it holds.
 
     Parameters
     ----------
@@ -1206,50 +1566,130 @@ def load_run(folder):
     FileNotFoundError
         If the folder or one of its files is missing.
     ValueError
-        If a file has an unexpected header or shape.
+        If a file is not what :func:`save_run` writes or disagrees with the others; the
+        message names the file, what is wrong and what was expected.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"{folder}: no such folder")
     meta_path = folder / "settings.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: missing (not a folder written by save_run?)")
-    meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    meta, bounds, ref = _read_settings(meta_path)
+    settings = meta["settings"]
     header_xf = list(VARIABLES) + list(OBJECTIVES)
-    front = _read_csv(folder / "pareto.csv", header_xf)
+    front_path, hist_path = folder / "pareto.csv", folder / "history.csv"
+    pops_path, evals_path = folder / "populations.csv", folder / "evaluations.csv"
+    front = _read_csv(front_path, header_xf)
     hist = _read_csv(
-        folder / "history.csv", ["generation", "n_eval", "hv_population", "hv_archive"]
+        hist_path, ["generation", "n_eval", "hv_population", "hv_archive"], integer=(0, 1)
     )
-    pops = _read_csv(folder / "populations.csv", ["generation"] + header_xf + ["g"])
-    evals = _read_csv(folder / "evaluations.csv", ["generation"] + header_xf + ["failed"])
+    pops = _read_csv(pops_path, ["generation"] + header_xf + ["g"], integer=(0,))
+    evals = _read_csv(evals_path, ["generation"] + header_xf + ["failed"], integer=(0, 6))
 
+    # --- the files against each other -------------------------------------------------
+    n_hist = len(hist)
+    gens = hist[:, 0].astype(int)
+    if n_hist == 0 or not np.array_equal(gens, np.arange(1, n_hist + 1)):
+        raise ValueError(
+            f"{hist_path}: generations {gens.tolist()[:10]}{'...' if n_hist > 10 else ''}; "
+            "expected 1, 2, 3, ... in order, at least one"
+        )
+    interrupted = bool(meta.get("interrupted", settings.get("interrupted", False)))
+    n_gen, n_done = settings.get("n_gen"), settings.get("n_gen_done")
+    if n_done is not None and n_done != n_hist:
+        raise ValueError(
+            f"{meta_path}: n_gen_done = {n_done}, but {hist_path.name} holds {n_hist} "
+            "generations; expected the same number"
+        )
+    if n_gen is not None and (n_hist > n_gen or (n_hist < n_gen and not interrupted)):
+        raise ValueError(
+            f"{meta_path}: n_gen = {n_gen}{'' if interrupted else ' (a finished run)'}, but "
+            f"{hist_path.name} holds {n_hist} generations; expected "
+            + ("at most n_gen" if interrupted else "n_gen")
+        )
+    if not np.all(np.isin(evals[:, 6], (0.0, 1.0))):
+        raise ValueError(f"{evals_path}: 'failed' other than 0 and 1; expected 0 or 1")
+    if not np.all(np.isin(pops[:, 6], (-1.0, 1.0))):
+        raise ValueError(f"{pops_path}: 'g' other than -1 and +1; expected -1 or +1")
     eval_gen = evals[:, 0].astype(int)
+    if np.any(np.diff(eval_gen) < 0) or np.any((eval_gen < 1) | (eval_gen > n_hist)):
+        raise ValueError(
+            f"{evals_path}: generations not in 1..{n_hist} in order; expected the "
+            f"generations of {hist_path.name}, in evaluation order"
+        )
+    counts = np.cumsum(np.bincount(eval_gen, minlength=n_hist + 1)[1:])
+    if not np.array_equal(counts, hist[:, 1].astype(int)):
+        raise ValueError(
+            f"{evals_path}: {counts.tolist()[-1] if n_hist else 0} evaluations, "
+            f"{counts.tolist()} after each generation, but {hist_path.name} counts "
+            f"{hist[:, 1].astype(int).tolist()}; expected the same (a row deleted or added?)"
+        )
+    if "n_eval" in meta and meta["n_eval"] != len(evals):
+        raise ValueError(
+            f"{meta_path}: n_eval = {meta['n_eval']!r}, but {evals_path.name} holds "
+            f"{len(evals)} evaluations; expected the same number"
+        )
+    pop_gen = pops[:, 0].astype(int)
+    empty = np.setdiff1d(gens, pop_gen)
+    if empty.size or np.any((pop_gen < 1) | (pop_gen > n_hist)):
+        raise ValueError(
+            f"{pops_path}: generations {np.unique(pop_gen).tolist()[:10]}; expected a "
+            f"population for each of the {n_hist} generations of {hist_path.name}"
+        )
+
     eval_X, eval_F = evals[:, 1:4], evals[:, 4:6]
     eval_failed = evals[:, 6].astype(bool)
     history = []
     AX, AF = np.zeros((0, 3)), np.zeros((0, 2))
+    has_ref = bool(np.all(np.isfinite(ref)))
     for gen, n_eval, hv_p, hv_a in hist:
         gen = int(gen)
         new = (eval_gen == gen) & ~eval_failed
         AX, AF = _update_archive(AX, AF, eval_X[new], eval_F[new])
-        rows = pops[pops[:, 0] == gen]
+        rows = pops[pop_gen == gen]
         X, F, G = rows[:, 1:4], rows[:, 4:6], rows[:, 6]
-        history.append(
-            Generation(
-                generation=gen,
-                n_eval=int(n_eval),
-                X=X,
-                F=F,
-                G=G,
-                front=_population_front(X, F, G),
-                archive_X=AX,
-                archive_F=AF,
-                hv_population=float(hv_p),
-                hv_archive=float(hv_a),
-            )
+        g = Generation(
+            generation=gen,
+            n_eval=int(n_eval),
+            X=X,
+            F=F,
+            G=G,
+            front=_population_front(X, F, G),
+            archive_X=AX,
+            archive_F=AF,
+            hv_population=float(hv_p),
+            hv_archive=float(hv_a),
         )
-    b = meta["bounds"]
-    ref = np.array([float(v) for v in meta["ref_point"]], dtype=float)
+        for name, hv, pts in (
+            ("hv_population", g.hv_population, F[g.front]),
+            ("hv_archive", g.hv_archive, AF),
+        ):
+            want = hypervolume(pts, ref) if has_ref else 0.0
+            if hv != want:
+                raise ValueError(
+                    f"{hist_path}, generation {gen}: {name} = {hv!r}, but the saved "
+                    f"{'population' if name == 'hv_population' else 'evaluations'} give "
+                    f"{want!r}; expected the same (a file edited?)"
+                )
+        history.append(g)
+    last = history[-1]
+    want_X, want_F = last.X[last.front], last.F[last.front]
+    n_pareto = meta.get("n_pareto", len(want_F))
+    if not (_same_rows(front[:, :3], want_X) and _same_rows(front[:, 3:], want_F)) or (
+        n_pareto != len(front)
+    ):
+        raise ValueError(
+            f"{front_path}: {len(front)} solutions, but the last generation of "
+            f"{pops_path.name} has a front of {len(want_F)} (and settings.json records "
+            f"{n_pareto}); expected the same solutions, row for row (a row deleted, added "
+            "or edited?)"
+        )
+    if interrupted:
+        warnings.warn(
+            f"load_run: {folder} holds an interrupted run: {n_hist} of {n_gen} generations "
+            "(run.interrupted is True)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return TuningRun(
         X=front[:, :3],
         F=front[:, 3:],
@@ -1260,12 +1700,13 @@ def load_run(folder):
         eval_X=eval_X,
         eval_F=eval_F,
         eval_failed=eval_failed,
-        bounds=(np.array(b["xl"], dtype=float), np.array(b["xu"], dtype=float)),
+        bounds=bounds,
         ref_point=ref,
-        settings=meta.get("settings", {}),
+        settings=settings,
         seed=meta.get("seed"),
         versions=meta.get("versions", {}),
         date=meta.get("date", ""),
+        interrupted=interrupted,
     )
 
 
@@ -1287,6 +1728,15 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
     solutions still simulate to the saved objectives (the model has not changed since);
     otherwise the run is made and saved to the first free folder name.
 
+    A saved partial run (interrupted) is never reused, and a folder that does not load
+    (:func:`load_run` refuses it) is left as it is with a ``RuntimeWarning``. The new
+    folder is created and test-written before the tuning starts, so an unwritable
+    ``results`` is refused at once; if saving still fails at the end, the run is saved to
+    a new ``bldc_course-unsaved-run-*`` folder in the system's temporary folder instead
+    (``RuntimeWarning`` naming it; ``info["folder"]`` is where it went, None if nowhere).
+    Ctrl-C during the tuning saves the generations finished so far as a partial run and
+    raises ``KeyboardInterrupt`` naming its folder.
+
     Parameters
     ----------
     name : str
@@ -1307,6 +1757,13 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
     tuple
         The :class:`TuningRun` and a dict: ``folder``, ``seconds`` (wall time of the
         tuning as measured when it ran, s) and ``loaded`` (bool).
+
+    Raises
+    ------
+    OSError
+        If the folder for a new run cannot be created or written (before tuning).
+    KeyboardInterrupt
+        On Ctrl-C, after the partial run is saved.
     """
     import json
     import os
@@ -1323,10 +1780,22 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
     for folder in [base] + sorted(results.glob(base.name + "-v*")):
         if not (folder / "settings.json").is_file():
             continue
-        run = load_run(folder)
+        try:
+            with warnings.catch_warnings():  # a partial run is skipped below anyway
+                warnings.filterwarnings("ignore", "load_run: ", RuntimeWarning)
+                run = load_run(folder)
+        except (OSError, ValueError) as err:
+            warnings.warn(
+                f"tune_or_load: {folder} does not load, so it is left as it is and not used: {err}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            continue
         s = run.settings
         same = (s.get("pop_size"), s.get("n_gen"), run.seed, s.get("evaluator")) == want
-        if not same or not np.allclose(np.array(run.bounds), np.array(box.as_arrays())):
+        if run.interrupted or not same:
+            continue
+        if not np.allclose(np.array(run.bounds), np.array(box.as_arrays())):
             continue
         # is the saved front still this model's front? (its ends; a run where every
         # candidate failed has no front: its first and last evaluations then)
@@ -1334,16 +1803,43 @@ def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix
         ends = [0, len(Xc) - 1]
         f1, f2, _ = evaluator(Xc[ends])  # (a batch, as in the tuning: same kernel path)
         if np.allclose(np.column_stack([f1, f2]), Fc[ends], rtol=REPRODUCE_RTOL, atol=0.0):
-            timing = folder / "timing.json"
-            sec = json.loads(timing.read_text())["seconds"] if timing.is_file() else None
+            try:
+                sec = json.loads((folder / "timing.json").read_text())["seconds"]
+            except (OSError, ValueError, KeyError, TypeError):
+                sec = None
             return run, {"folder": folder, "seconds": sec, "loaded": True}
-    evaluator(np.vstack(box.as_arrays()).mean(axis=0, keepdims=True).repeat(2, axis=0))
-    t0 = time.perf_counter()  # timed after that warm-up (compilation, caches)
-    run = tune(evaluator, box, pop_size=pop_size, n_gen=n_gen, seed=seed, progress=False)
-    sec = time.perf_counter() - t0
     folder, k = base, 2
     while folder.exists():  # a different or stale run lives there: keep it, use a new name
         folder, k = base.with_name(f"{base.name}-v{k}"), k + 1
-    save_run(run, folder)  # overwrite=False: refuses an existing folder
-    (folder / "timing.json").write_text(json.dumps({"seconds": sec, "cpu_count": os.cpu_count()}))
-    return run, {"folder": folder, "seconds": sec, "loaded": False}
+    top = _prepare_folder(folder)  # an unwritable results folder is refused now, not after
+    try:
+        evaluator(np.vstack(box.as_arrays()).mean(axis=0, keepdims=True).repeat(2, axis=0))
+        t0 = time.perf_counter()  # timed after that warm-up (compilation, caches)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "tune: interrupted", RuntimeWarning)
+            run = tune(evaluator, box, pop_size=pop_size, n_gen=n_gen, seed=seed, progress=False)
+        sec = time.perf_counter() - t0
+    except BaseException:
+        _remove_created(folder, top)  # no run: no empty folder left behind
+        raise
+    saved, err = _save_or_rescue(run, folder)  # overwrite=False: never replaces a run
+    if run.interrupted:
+        done = run.settings["n_gen_done"]
+        raise KeyboardInterrupt(
+            f"tune_or_load: interrupted after {done} of {n_gen} generations; the partial run "
+            + (f"was saved to {saved}" if saved else f"could not be saved ({err})")
+        )
+    if err is not None:
+        warnings.warn(
+            f"tune_or_load: could not save the run to {folder} ({err}); "
+            + (f"it was saved to {saved} instead" if saved else "it is only in memory"),
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    if saved is not None:
+        timing = {"seconds": sec, "cpu_count": os.cpu_count()}
+        try:
+            (saved / "timing.json").write_text(json.dumps(timing))
+        except OSError:
+            pass  # the run is saved; only its timing is not
+    return run, {"folder": saved, "seconds": sec, "loaded": False}

@@ -596,25 +596,33 @@ def test_make_evaluator_on_the_real_simulator():
     assert np.all(np.isfinite(r.F)) and np.all(r.eval_F >= 0)
 
 
-def _scale_saved_front(folder, factor):
-    """Multiply the saved f1 column of pareto.csv by ``factor`` (as a changed model would)."""
-    path = folder / "pareto.csv"
-    lines = path.read_text().splitlines()
-    rows = [lines[0]]
-    for line in lines[1:]:
-        v = line.split(",")
-        v[3] = repr(float(v[3]) * factor)
-        rows.append(",".join(v))
-    path.write_text("\n".join(rows) + "\n")
+def _scaled_model(monkeypatch, factor):
+    """Make tune_or_load's evaluator return f1 times ``factor[0]`` (a changed model)."""
+    real = tuning.make_evaluator
+
+    def make(scheme, **kw):
+        ev = real(scheme, **kw)
+
+        def scaled(X):
+            f1, f2, failed = ev(X)
+            return f1 * factor[0], f2, failed
+
+        scaled.description = ev.description
+        scaled.check_batch = ev.check_batch
+        return scaled
+
+    monkeypatch.setattr(tuning, "make_evaluator", make)
 
 
-def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path):
-    """A saved run is reused while its ends re-simulate within REPRODUCE_RTOL (the last
-    digits of a CSV round trip keep it), and a run whose front the model no longer gives
-    (here off by 1e-9, as a reordered sum in the kernel would make it) is made again in a
-    new folder, the old one left as it was."""
+def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path, monkeypatch):
+    """A saved run is reused while its ends re-simulate within REPRODUCE_RTOL (a change of
+    the last digits keeps it), and a run whose front the model no longer gives (here off
+    by 1e-9, as a reordered sum in the kernel would make it) is made again in a new
+    folder, the old one left as it was."""
     from bldc_course.tuning import REPRODUCE_RTOL, tune_or_load
 
+    factor = [1.0]
+    _scaled_model(monkeypatch, factor)
     kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.15)
     run1, info1 = tune_or_load("r", "six-step", **kw)
     assert not info1["loaded"] and info1["folder"] == tmp_path / "r"
@@ -622,16 +630,17 @@ def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path
     assert info2["loaded"] and info2["folder"] == tmp_path / "r"
     assert np.array_equal(run2.F, run1.F) and np.array_equal(run2.X, run1.X)
     # a last-digit change: still this model's run
-    _scale_saved_front(tmp_path / "r", 1.0 + 1e-2 * REPRODUCE_RTOL)
+    factor[0] = 1.0 + 1e-2 * REPRODUCE_RTOL
     _, info3 = tune_or_load("r", "six-step", **kw)
     assert info3["loaded"] and info3["folder"] == tmp_path / "r"
     # a changed model (or changed arithmetic): made again in r-v2, r untouched
-    _scale_saved_front(tmp_path / "r", 1.0 + 1e3 * REPRODUCE_RTOL)
+    factor[0] = 1.0 + 1e3 * REPRODUCE_RTOL
     before = (tmp_path / "r" / "pareto.csv").read_text()
     run4, info4 = tune_or_load("r", "six-step", **kw)
     assert not info4["loaded"] and info4["folder"] == tmp_path / "r-v2"
     assert (tmp_path / "r" / "pareto.csv").read_text() == before
-    assert np.array_equal(run4.F, run1.F)  # same seed, same model: the same front
+    # the same seed on the changed model: the front of the old one, f1 scaled
+    np.testing.assert_allclose(run4.F, run1.F * [factor[0], 1.0], rtol=1e-14, atol=0.0)
 
 
 def test_tune_or_load_reloads_a_run_in_which_every_candidate_failed(tmp_path):
