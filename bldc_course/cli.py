@@ -9,18 +9,73 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
+import signal
 import sys
 
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
 
 __all__ = ["main"]
 
+#: What ``--help`` says first (plain text: argparse prints it as it is).
+_DESCRIPTION = (
+    "Simulate one run of the BLDC position loop, or tune its PID by NSGA-II. "
+    "Every figure is in SI units."
+)
+
+#: A value that starts with '-' and is a number (argparse would take "-300,1000,0" or
+#: "-1e-3" for an option).
+_NEGATIVE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+#: Exit code after Ctrl-C (128 + SIGINT), as shells use.
+EXIT_INTERRUPTED = 130
+
 
 class _OneLineParser(argparse.ArgumentParser):
-    """argparse that reports a usage error as one line."""
+    """argparse that reports a usage error as one line and knows its value options."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.value_options = set()
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        if action.option_strings and action.nargs != 0:
+            self.value_options.update(action.option_strings)
+        return action
 
     def error(self, message):
         raise ParameterError(f"{self.prog}: {message} (see --help)")
+
+
+def _attach_negative_values(argv, value_options):
+    """``--opt -1,2`` as ``--opt=-1,2`` for the options that take a value.
+
+    argparse takes any word that starts with '-' (and is not a plain number such as
+    ``-0.5``) for an option, so ``--position-gains -300,1000,0`` and ``--load-torque
+    -1e-3`` would fail with "expected one argument" before the value is even looked at.
+    An unambiguous prefix of an option (``--pos``) counts, as argparse allows it.
+    """
+    out = []
+    i = 0
+    while i < len(argv):
+        word = argv[i]
+        if word == "--":
+            return out + list(argv[i:])
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if (
+            nxt is not None
+            and word.startswith("--")
+            and "=" not in word
+            and _NEGATIVE.match(nxt)
+            and any(o.startswith(word) for o in value_options)
+        ):
+            out.append(f"{word}={nxt}")
+            i += 2
+        else:
+            out.append(word)
+            i += 1
+    return out
 
 
 def _floats(text, n, name):
@@ -33,37 +88,106 @@ def _floats(text, n, name):
     return vals
 
 
+def _whole(name, value, lo, what):
+    """Refuse an integer option below ``lo``, naming it and what it is."""
+    if value < lo:
+        raise ParameterError(f"{name} = {value}: allowed is {name} >= {lo} ({what})")
+    return value
+
+
 def _finite_or_none(x):
     x = float(x)
     return x if math.isfinite(x) else None
 
 
 def _parser():
-    p = _OneLineParser(prog="python -m bldc_course", description=__doc__.splitlines()[0])
+    p = _OneLineParser(prog="python -m bldc_course", description=_DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
-    s = sub.add_parser("simulate", help="simulate one run and print its figures")
-    s.add_argument("--scheme", choices=["six-step", "foc"], default="six-step")
+    s = sub.add_parser(
+        "simulate",
+        help="simulate one run and print its figures",
+        description="Simulate one run and print its figures (SI units). Closed loop by "
+        "default (the tuning trajectory); --duty (six-step) or --vd/--vq (FOC) run open loop.",
+    )
+    s.add_argument(
+        "--scheme",
+        choices=["six-step", "foc"],
+        default="six-step",
+        help="commutation (default: %(default)s)",
+    )
     s.add_argument("--duty", type=float, help="open loop six-step: signed duty, -1..1")
     s.add_argument("--vd", type=float, help="open loop FOC: d voltage (V)")
     s.add_argument("--vq", type=float, help="open loop FOC: q voltage (V)")
-    s.add_argument("--position-gains", help="closed loop: KP,KI,KD (1/s, 1/s^2, -)")
-    s.add_argument("--speed-gains", help="closed loop: KP,KI of the speed PI")
-    s.add_argument("--seed", type=int, default=0, help="closed loop: trajectory seed")
-    s.add_argument("--duration", type=float, help="simulated time (s)")
-    s.add_argument("--inverter", choices=["switching", "average"], default="switching")
-    s.add_argument("--load-torque", type=float, default=0.0, help="load torque (N m)")
-    s.add_argument("--locked-rotor", action="store_true", help="hold the rotor still")
-    s.add_argument("--vdc", type=float, default=None, help="DC-link voltage (V)")
+    s.add_argument(
+        "--position-gains",
+        metavar="KP,KI,KD",
+        help="closed loop: position PID (1/s, 1/s^2, -); default the design's",
+    )
+    s.add_argument(
+        "--speed-gains", metavar="KP,KI", help="closed loop: speed PI; default the design's"
+    )
+    s.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="closed loop: trajectory seed, >= 0 (default: %(default)s)",
+    )
+    s.add_argument(
+        "--duration",
+        type=float,
+        help="simulated time (s); default 0.2 open loop, the trajectory's closed",
+    )
+    s.add_argument(
+        "--inverter",
+        choices=["switching", "average"],
+        default="switching",
+        help="inverter model (default: %(default)s)",
+    )
+    s.add_argument(
+        "--load-torque", type=float, default=0.0, help="load torque (N m) (default: %(default)s)"
+    )
+    s.add_argument("--locked-rotor", action="store_true", help="open loop: hold the rotor still")
+    s.add_argument(
+        "--vdc",
+        type=float,
+        default=None,
+        help=f"DC-link voltage (V) (default: {DrivePars().Vdc:g})",
+    )
     s.add_argument("--json", action="store_true", help="print one JSON object")
-    t = sub.add_parser("tune", help="NSGA-II on the position PID, writes DIR/pareto.csv")
-    t.add_argument("--scheme", choices=["six-step", "foc"], default="six-step")
-    t.add_argument("--pop", type=int, default=10, help="population size")
-    t.add_argument("--gen", type=int, default=30, help="generations")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--out", default=None, help="result folder (default results/<scheme>)")
-    t.add_argument("--overwrite", action="store_true", help="replace an existing result")
-    t.add_argument("--inverter", choices=["switching", "average"], default="switching")
-    t.add_argument("--no-progress", action="store_true")
+    t = sub.add_parser(
+        "tune",
+        help="NSGA-II on the position PID, writes DIR/pareto.csv",
+        description="Tune the position PID by NSGA-II and save the run (pareto.csv, "
+        "history.csv, populations.csv, evaluations.csv, settings.json) to --out. Ctrl-C "
+        "saves the generations finished so far as a partial run.",
+    )
+    t.add_argument(
+        "--scheme",
+        choices=["six-step", "foc"],
+        default="six-step",
+        help="commutation (default: %(default)s)",
+    )
+    t.add_argument(
+        "--pop", type=int, default=10, help="population size, >= 4 (default: %(default)s)"
+    )
+    t.add_argument("--gen", type=int, default=30, help="generations, >= 1 (default: %(default)s)")
+    t.add_argument(
+        "--seed", type=int, default=0, help="seed of NSGA-II, >= 0 (default: %(default)s)"
+    )
+    t.add_argument(
+        "--out", default=None, metavar="DIR", help="result folder (default: results/<scheme>)"
+    )
+    t.add_argument(
+        "--overwrite", action="store_true", help="replace the files of an existing result folder"
+    )
+    t.add_argument(
+        "--inverter",
+        choices=["switching", "average"],
+        default="switching",
+        help="inverter model (default: %(default)s)",
+    )
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.value_options = s.value_options | t.value_options
     return p
 
 
@@ -100,6 +224,7 @@ def _simulate(a) -> dict:
 
     if a.locked_rotor:
         raise ParameterError("--locked-rotor is for open loop (--duty or --vd/--vq)")
+    _whole("--seed", a.seed, 0, "the seed of the random trajectory")
     pos = None if a.position_gains is None else _floats(a.position_gains, 3, "--position-gains")
     spd = None if a.speed_gains is None else _floats(a.speed_gains, 2, "--speed-gains")
     res = simulate(
@@ -154,40 +279,125 @@ def _print_human(d):
 
 
 def _tune(a) -> int:
-    from .tuning import make_evaluator, save_run, tune
+    """``tune``: check everything, make sure --out can be written, tune, save.
 
-    if a.pop < 4:
-        raise ParameterError(f"--pop = {a.pop}: allowed is --pop >= 4")
-    if a.gen < 1:
-        raise ParameterError(f"--gen = {a.gen}: allowed is --gen >= 1")
-    out = a.out or f"results/{a.scheme}"
+    Nothing finished is lost: ``--out`` is created and test-written before the first
+    generation (an unwritable one is refused with exit code 2). Ctrl-C keeps the
+    generations finished so far as a partial run (``load_run`` marks it ``interrupted``)
+    in ``--out``, or, when ``--out`` holds an earlier run that ``--overwrite`` was to
+    replace, in a new ``<out>-interrupted`` folder beside it, and exits with 130. If
+    saving fails at the end all the same, the run goes to a new
+    ``bldc_course-unsaved-run-*`` folder in the system's temporary folder, and the
+    message names it (exit code 1); if that fails too, the front is printed as CSV on
+    stdout.
+    """
+    import warnings
     from pathlib import Path
 
+    from .tuning import _prepare_folder, _remove_created, _save_or_rescue, make_evaluator, tune
+
+    _whole("--pop", a.pop, 4, "the population size")
+    _whole("--gen", a.gen, 1, "the number of generations")
+    _whole("--seed", a.seed, 0, "the seed of NSGA-II")
+    out = f"results/{a.scheme}" if a.out is None else a.out
+    if not out.strip():
+        raise ParameterError(f"--out {out!r}: allowed is the path of a folder")
     folder = Path(out)
-    if folder.exists() and any(folder.iterdir()) and not a.overwrite:
+    if folder.exists() and not folder.is_dir():
         raise ParameterError(
-            f"--out {out}: the folder exists and is not empty; pass --overwrite to replace it"
+            f"--out {out}: is a file, not a folder; allowed is a new or empty folder, or a "
+            "result folder to replace with --overwrite"
+        )
+    if folder.is_dir() and any(folder.iterdir()) and not a.overwrite:
+        raise ParameterError(
+            f"--out {out}: the folder exists and is not empty; pass --overwrite to replace "
+            "its files, or choose another folder"
         )
     from .simulate import default_position_bounds
+    from .tuning import _check_population_memory
 
     ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter))
-    run = tune(
-        ev,
-        default_position_bounds(a.scheme),
-        pop_size=a.pop,
-        n_gen=a.gen,
-        seed=a.seed,
-        progress=not a.no_progress,
-    )
-    save_run(run, folder, overwrite=a.overwrite)
-    print(f"{len(run.F)} non-dominated solutions written to {folder / 'pareto.csv'}")
+    try:
+        _check_population_memory(a.pop, ev)  # before --out is made
+    except ParameterError as err:
+        raise ParameterError(str(err).replace("pop_size = ", "--pop ")) from None
+    had_files = folder.is_dir() and any(folder.iterdir())
+    try:
+        top = _prepare_folder(folder, overwrite=a.overwrite)
+    except OSError as err:
+        raise ParameterError(
+            f"--out {out}: {err.strerror or err}; allowed is a folder that can be created "
+            "and written"
+        ) from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", "tune: interrupted", RuntimeWarning)
+        try:
+            run = tune(
+                ev,
+                default_position_bounds(a.scheme),
+                pop_size=a.pop,
+                n_gen=a.gen,
+                seed=a.seed,
+                progress=not a.no_progress,
+            )
+        except BaseException:
+            _remove_created(folder, top)  # no run: no empty folder left behind
+            raise
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    dest, overwrite = folder, a.overwrite
+    if run.interrupted and had_files:  # keep the earlier run: Ctrl-C is not a yes
+        k = 1
+        while True:
+            dest = folder.with_name(f"{folder.name}-interrupted" + (f"-{k}" if k > 1 else ""))
+            if not dest.exists():
+                break
+            k += 1
+        overwrite = False
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C waits
+    try:
+        saved, err = _save_or_rescue(run, dest, overwrite=overwrite)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if saved is None:
+        print("kp,ki,kd,iae,thd")
+        for x, f in zip(run.X, run.F, strict=True):
+            print(",".join(repr(float(v)) for v in (*x, *f)))
+        print(
+            f"error: could not save the run to {dest} ({err}), nor to a temporary folder; "
+            "its front is printed above as CSV",
+            file=sys.stderr,
+        )
+        return 1
+    if err is not None:
+        print(
+            f"error: could not save the run to {dest} ({err}); it was saved to {saved} instead",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED if run.interrupted else 1
+    if run.interrupted:
+        done = run.settings["n_gen_done"]
+        print(
+            f"interrupted: the {done} finished generation(s) of {a.gen} were saved to {saved} "
+            "as a partial run (load_run marks it interrupted)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    print(f"{len(run.F)} non-dominated solutions written to {saved / 'pareto.csv'}")
     return 0
 
 
 def main(argv=None) -> int:
-    """Entry point; returns the exit code."""
+    """Entry point; returns the exit code.
+
+    0 on success; 2 for bad input (one line on stderr naming what was wrong and what is
+    allowed); 130 after Ctrl-C; 1 when a finished run could only be saved elsewhere.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        a = _parser().parse_args(argv)
+        parser = _parser()
+        a = parser.parse_args(_attach_negative_values(argv, parser.value_options))
         if a.command == "tune":
             return _tune(a)
         d = _simulate(a)
@@ -197,6 +407,9 @@ def main(argv=None) -> int:
     except FileExistsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C) before anything was finished: nothing saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if a.json:
         print(json.dumps(d))
     else:
