@@ -155,7 +155,7 @@ def _check_bounds(bounds):
     if bad.size:
         j = int(bad[0])
         raise ValueError(
-            f"bounds: {VARIABLES[j]} has lower {xl[j]!r} >= upper {xu[j]!r} "
+            f"bounds: {VARIABLES[j]} has lower {float(xl[j])!r} >= upper {float(xu[j])!r} "
             f"({VARIABLE_UNITS[j]}): each lower bound must be below its upper bound"
         )
     return xl, xu
@@ -1258,9 +1258,10 @@ def _read_settings(path):
     try:
         bounds = _check_bounds((b["xl"], b["xu"]))
     except (TypeError, KeyError, ValueError) as err:
+        why = f"no {err}" if isinstance(err, KeyError) else str(err)
         raise ValueError(
-            f"{path}: 'bounds' = {b!r} ({err}); expected {{'xl': [kp, ki, kd], 'xu': "
-            "[kp, ki, kd]}, finite, xl < xu"
+            f"{path}: 'bounds' is not a search box ({why}); expected {{'xl': [kp, ki, kd], "
+            "'xu': [kp, ki, kd]}, finite, xl < xu"
         ) from None
     try:
         ref = np.array([float(v) for v in meta["ref_point"]], dtype=float)
@@ -1529,10 +1530,6 @@ def save_run(run, folder, overwrite=False, figures=None, dpi=150):
     return folder
 
 
-def _same_rows(a, b):
-    return a.shape == b.shape and np.array_equal(a, b)
-
-
 def load_run(folder):
     """Read a run written by :func:`save_run` back into a :class:`TuningRun`.
 
@@ -1672,16 +1669,24 @@ def load_run(folder):
                 )
         history.append(g)
     last = history[-1]
-    want_X, want_F = last.X[last.front], last.F[last.front]
-    n_pareto = meta.get("n_pareto", len(want_F))
-    if not (_same_rows(front[:, :3], want_X) and _same_rows(front[:, 3:], want_F)) or (
-        n_pareto != len(front)
-    ):
+    want = np.hstack([last.X[last.front], last.F[last.front]])
+    n_pareto = meta.get("n_pareto", len(front))
+    if n_pareto != len(front):
+        raise ValueError(
+            f"{front_path}: {len(front)} solutions, but settings.json records {n_pareto!r}; "
+            "expected the same number (a row deleted or added?)"
+        )
+    if len(front) != len(want):
         raise ValueError(
             f"{front_path}: {len(front)} solutions, but the last generation of "
-            f"{pops_path.name} has a front of {len(want_F)} (and settings.json records "
-            f"{n_pareto}); expected the same solutions, row for row (a row deleted, added "
-            "or edited?)"
+            f"{pops_path.name} has a front of {len(want)}; expected the same solutions, row "
+            "for row (a row deleted or added?)"
+        )
+    for i in np.flatnonzero(~np.all(front == want, axis=1))[:1]:
+        raise ValueError(
+            f"{front_path}, line {i + 2}: {front[i].tolist()}, but solution {i + 1} of the "
+            f"last generation's front in {pops_path.name} is {want[i].tolist()}; expected "
+            "the same solutions, row for row (a value edited?)"
         )
     if interrupted:
         warnings.warn(
