@@ -116,15 +116,18 @@ def _parser():
         help="commutation (default: %(default)s)",
     )
     s.add_argument("--duty", type=float, help="open loop six-step: signed duty, -1..1")
-    s.add_argument("--vd", type=float, help="open loop FOC: d voltage (V)")
-    s.add_argument("--vq", type=float, help="open loop FOC: q voltage (V)")
+    s.add_argument("--vd", type=float, help="open loop FOC: d voltage (V) (default: 0)")
+    s.add_argument("--vq", type=float, help="open loop FOC: q voltage (V) (default: 0)")
     s.add_argument(
         "--position-gains",
         metavar="KP,KI,KD",
         help="closed loop: position PID (1/s, 1/s^2, -); default the design's",
     )
     s.add_argument(
-        "--speed-gains", metavar="KP,KI", help="closed loop: speed PI; default the design's"
+        "--speed-gains",
+        metavar="KP,KI",
+        help="closed loop: speed PI (six-step duty s/rad, duty/rad; FOC A s/rad, A/rad); "
+        "default the design's",
     )
     s.add_argument(
         "--seed",
@@ -135,7 +138,7 @@ def _parser():
     s.add_argument(
         "--duration",
         type=float,
-        help="simulated time (s); default 0.2 open loop, the trajectory's closed",
+        help="simulated time (s) (default: 0.2 open loop, the trajectory's 0.6 closed loop)",
     )
     s.add_argument(
         "--inverter",

@@ -767,7 +767,8 @@ def _check_population_memory(pop_size, evaluator):
     check_batch = getattr(evaluator, "check_batch", None)
 
     def reason(n):
-        need = _PYMOO_BYTES_PER_POP2 * n * n + _PYMOO_BYTES_PER_POP * n
+        nf = float(n) if n < 2**64 else math.inf  # (a float of a 400-digit int overflows)
+        need = _PYMOO_BYTES_PER_POP2 * nf * nf + _PYMOO_BYTES_PER_POP * nf
         if need > limit:
             return (
                 f"NSGA-II would need about {need / 2**30:.1f} GiB for a population of {n} "
@@ -993,6 +994,14 @@ def tune(
             RuntimeWarning,
             stacklevel=2,
         )
+    stopped_early = not interrupted and len(history) < n_gen
+    if stopped_early:  # pymoo's own termination: mating found no candidate not yet evaluated
+        warnings.warn(
+            f"tune: pymoo stopped after {len(history)} of {n_gen} generations: it could make "
+            "no new candidate (every offspring a duplicate); is the search box too small?",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     if len(last.front) == 0:
         warnings.warn(
             "tune: no feasible candidate was found (every simulation failed); the front is "
@@ -1012,6 +1021,7 @@ def tune(
         "n_gen": n_gen,
         "n_gen_done": len(history),
         "interrupted": interrupted,
+        "stopped_early": stopped_early,
         "n_offsprings": pop_size,
         "sampling": "FloatRandomSampling",
         "selection": "binary tournament: constraint violation, dominance, crowding distance",
@@ -1540,10 +1550,10 @@ def load_run(folder):
     The files are checked against each other, so an edited, truncated or foreign file
     is refused rather than loaded as a different run: every number finite; the
     generations of ``history.csv`` 1, 2, ... and as many as ``settings.json`` says
-    (``n_gen``, or ``n_gen_done`` of a partial run); its evaluation counts those of
-    ``evaluations.csv``; ``pareto.csv`` the front of the last generation of
-    ``populations.csv``, row for row; and each generation's hypervolumes those of its
-    rebuilt front and archive.
+    (``n_gen_done``, and ``n_gen`` unless interrupted or stopped early by pymoo); its
+    evaluation counts those of ``evaluations.csv``; ``pareto.csv`` the front of the last
+    generation of ``populations.csv``, row for row (and as many rows as ``settings.json``
+    records); and each generation's hypervolumes those of its rebuilt front and archive.
 
     A partial run (:func:`tune` interrupted) loads with ``interrupted = True`` and a
     ``RuntimeWarning`` saying how many generations it holds.
@@ -1597,11 +1607,14 @@ def load_run(folder):
             f"{meta_path}: n_gen_done = {n_done}, but {hist_path.name} holds {n_hist} "
             "generations; expected the same number"
         )
-    if n_gen is not None and (n_hist > n_gen or (n_hist < n_gen and not interrupted)):
+    # fewer generations than asked for: interrupted, or pymoo found no new candidate (runs
+    # saved before these were recorded say neither)
+    short_ok = interrupted or settings.get("stopped_early", "interrupted" not in settings)
+    if n_gen is not None and (n_hist > n_gen or (n_hist < n_gen and not short_ok)):
         raise ValueError(
-            f"{meta_path}: n_gen = {n_gen}{'' if interrupted else ' (a finished run)'}, but "
+            f"{meta_path}: n_gen = {n_gen}{'' if short_ok else ' (a finished run)'}, but "
             f"{hist_path.name} holds {n_hist} generations; expected "
-            + ("at most n_gen" if interrupted else "n_gen")
+            + ("at most n_gen" if short_ok else "n_gen")
         )
     if not np.all(np.isin(evals[:, 6], (0.0, 1.0))):
         raise ValueError(f"{evals_path}: 'failed' other than 0 and 1; expected 0 or 1")

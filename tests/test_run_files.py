@@ -116,6 +116,21 @@ def test_a_finished_run_loads_without_a_warning(saved):
         assert not load_run(saved).interrupted
 
 
+def test_a_run_pymoo_stopped_early_saves_and_loads(tmp_path):
+    """In a box of a few denormal numbers every offspring is a duplicate and pymoo ends the
+    run after 2 generations: a warning, stopped_early, and it loads (not taken for a
+    settings.json whose n_gen was edited)."""
+
+    def flat(X):
+        return np.ones(len(X)), np.ones(len(X)), np.zeros(len(X), dtype=bool)
+
+    with pytest.warns(RuntimeWarning, match="pymoo stopped after 2 of 10 generations"):
+        run = tune(flat, ([0.0] * 3, [2e-323] * 3), pop_size=4, n_gen=10, progress=False)
+    assert run.settings["stopped_early"] and not run.interrupted and len(run.history) == 2
+    back = load_run(save_run(run, tmp_path / "early"))
+    assert len(back.history) == 2 and back.settings["stopped_early"]
+
+
 # --- the memory guard -------------------------------------------------------------------------
 @pytest.fixture
 def machine(monkeypatch):
