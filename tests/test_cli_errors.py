@@ -201,10 +201,11 @@ def test_ctrl_c_during_tune_keeps_the_finished_generations(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path, env=ENV,
     )  # fmt: skip
     os.set_blocking(p.stderr.fileno(), False)
-    seen, deadline = b"", time.monotonic() + 300  # a bound, not a measurement
+    seen, deadline = b"", time.monotonic() + 300  # a timeout against a hang, not a measurement
     try:
         while not re.search(rb"\| *[1-9]\d*/100000 \[", seen):
-            assert time.monotonic() < deadline and p.poll() is None, seen[-2000:]
+            if p.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"tune ended or hung before a generation: {seen[-2000:]!r}")
             seen += p.stderr.read() or b""
             time.sleep(0.05)
         p.send_signal(signal.SIGINT)
