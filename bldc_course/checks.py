@@ -13,36 +13,65 @@ import numpy as np
 
 from .params import ParameterError
 
-__all__ = ["SCHEMES", "check_finite", "check_positive", "check_range", "check_samples",
-           "check_scheme"]  # fmt: skip
+__all__ = ["SCHEMES", "check_real", "check_int", "check_samples", "check_scheme"]
 
 #: The drive schemes: trapezoidal six-step commutation and field-oriented control.
 SCHEMES = ("six-step", "foc")
 
 
-def check_finite(name, value, unit):
-    """A real, finite number ``value`` for argument ``name`` in ``unit``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+def check_real(name, value, lo=None, hi=None, unit="-", *, lo_open=True, hi_open=False):
+    """A real, finite number for argument ``name``, within ``lo < value <= hi``.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    value : object
+        The value to check.
+    lo, hi : float, optional
+        Bounds; None for none.
+    unit : str
+        The value's unit, for the message.
+    lo_open, hi_open : bool
+        Whether ``lo`` and ``hi`` themselves are refused (default: ``lo`` is, ``hi`` not).
+
+    Returns
+    -------
+    float
+        The value.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise ParameterError(f"{name} = {value!r}: must be a real number ({unit})")
-    if not math.isfinite(float(value)):
-        raise ParameterError(f"{name} = {value!r}: must be finite ({unit})")
-
-
-def check_positive(name, value, unit):
-    """A real number ``value`` > 0 for argument ``name`` in ``unit``."""
-    check_range(name, value, 0.0, math.inf, unit)
-
-
-def check_range(name, value, lo, hi, unit, lo_open=True):
-    """A real number ``value`` with ``lo < value < hi`` (``lo <= value`` when not
-    ``lo_open``) for argument ``name`` in ``unit``."""
-    check_finite(name, value, unit)
     v = float(value)
-    bad = (v <= lo if lo_open else v < lo) or v >= hi
-    if bad:
-        lo_s = f"{lo:g} {'<' if lo_open else '<='} "
-        hi_s = f" < {hi:g}" if math.isfinite(hi) else ""
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} = {value!r}: must be finite ({unit})")
+    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
+    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
+    if bad_lo or bad_hi:
+        lo_s = "" if lo is None else f"{lo:g} {'<' if lo_open else '<='} "
+        hi_s = "" if hi is None else f" {'<' if hi_open else '<='} {hi:g}"
         raise ParameterError(f"{name} = {value!r}: allowed is {lo_s}{name}{hi_s} ({unit})")
+    return v
+
+
+def check_int(name, value, lo):
+    """A whole number ``value`` >= ``lo`` for argument ``name``; returns it as int.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    value : object
+        The value to check.
+    lo : int
+        Smallest allowed value.
+    """
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok or value < lo:
+        raise ParameterError(f"{name} = {value!r}: must be a whole number >= {lo}")
+    return int(value)
 
 
 def check_samples(samples, name="samples"):

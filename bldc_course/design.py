@@ -15,7 +15,7 @@ import control as ct
 import numpy as np
 import scipy.optimize
 
-from .checks import check_range, check_scheme
+from .checks import check_real, check_scheme
 from .linear import (
     foc_nlsys,
     linearise,
@@ -173,12 +173,13 @@ def design_current_pi(
     f_pwm = drive.f_pwm
     if bandwidth_hz is None:
         bandwidth_hz = f_pwm / 20.0
-    check_range(
+    check_real(
         "bandwidth_hz",
         bandwidth_hz,
         0.0,
         f_pwm / 6.0,
         "Hz; at f_pwm/6 the 1.5 Ts delay eats the whole 90 deg phase margin",
+        hi_open=True,
     )
     w = 2.0 * math.pi * float(bandwidth_hz)
     Ts = drive.T_pwm
@@ -478,7 +479,7 @@ def design_speed_pi(
     motor = MotorPars() if motor is None else motor
     drive = DrivePars() if drive is None else drive
     check_scheme(scheme)
-    check_range("phase_margin_deg", phase_margin_deg, 20.0, 85.0, "deg")
+    check_real("phase_margin_deg", phase_margin_deg, 20.0, 85.0, "deg", hi_open=True)
     if pi_method not in PI_METHODS:
         raise ValueError(f"pi_method = {pi_method!r}: allowed are {', '.join(PI_METHODS)}")
     Ts = drive.T_pwm
@@ -491,7 +492,7 @@ def design_speed_pi(
     pm = math.radians(phase_margin_deg)
     w_ny = math.pi / Ts
     if crossover_hz is not None:
-        check_range("crossover_hz", crossover_hz, 0.0, drive.f_pwm / 2.0, "Hz")
+        check_real("crossover_hz", crossover_hz, 0.0, drive.f_pwm / 2.0, "Hz", hi_open=True)
         wc = 2.0 * math.pi * float(crossover_hz)
         kp, ki = (float(v[0]) for v in _pi_for_crossover(P, np.array([wc]), pm, Ts, pi_method))
         if kp < 0 or ki < 0:

@@ -76,7 +76,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .checks import check_finite, check_positive, check_scheme
+from .checks import check_real, check_scheme
 from .loops import clean_tf, ss2tf
 from .params import DrivePars, MotorPars
 
@@ -374,7 +374,7 @@ def foc_current_controlled_nlsys(
             params=pars,
             **common,
         )
-    check_positive("current_bandwidth_hz", current_bandwidth_hz, "Hz")
+    check_real("current_bandwidth_hz", current_bandwidth_hz, 0.0, unit="Hz")
     pars["w_c"] = 2.0 * math.pi * float(current_bandwidth_hz)
     return ct.nlsys(
         _cc_first_order_rhs,
@@ -508,7 +508,7 @@ def operating_point(
     y0[outputs.index("theta")] = float(theta)
     iy = [outputs.index("theta")]
     if omega is not None:
-        check_finite("omega", omega, "rad/s")
+        check_real("omega", omega, unit="rad/s")
         iu = [inputs.index("T_L")]
         iy.append(outputs.index("omega"))
         y0[outputs.index("omega")] = float(omega)

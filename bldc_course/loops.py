@@ -25,7 +25,7 @@ import numpy as np
 import scipy.optimize
 import scipy.signal
 
-from .checks import check_positive, check_samples
+from .checks import check_real, check_samples
 
 __all__ = [
     "clean_tf",
@@ -111,7 +111,7 @@ def discrete_pi(kp: float, ki: float, Ts: float, method: str = "backward", name=
     control.TransferFunction
         Discrete (``dt = Ts``), input ``e``, output ``u``.
     """
-    check_positive("Ts", Ts, "s")
+    check_real("Ts", Ts, 0.0, unit="s")
     kp, ki = float(kp), float(ki)
     if method == "backward":
         num = [kp + ki * Ts, -kp]
@@ -146,7 +146,7 @@ def delay(Ts: float, samples: int = 1, inp: str = "u", out: str = "y"):
     control.StateSpace
         Discrete, ``samples`` states (a shift register), unit gain.
     """
-    check_positive("Ts", Ts, "s")
+    check_real("Ts", Ts, 0.0, unit="s")
     n = check_samples(samples)
     if n == 0:
         return ct.ss([], [], [], [[1.0]], Ts, inputs=inp, outputs=out)

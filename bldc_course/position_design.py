@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .checks import check_positive, check_range, check_scheme
+from .checks import check_real, check_scheme
 from .design import SpeedPI, design_speed_pi, drop_theta, io_tf, speed_loop
 from .loops import (
     NYQ,
@@ -145,10 +145,10 @@ def position_loop(
     drive = DrivePars() if drive is None else drive
     check_scheme(scheme)
     for name, v, unit in (("kp", kp, "1/s"), ("ki", ki, "1/s^2"), ("kd", kd, "-")):
-        check_range(name, v, 0.0, math.inf, unit, lo_open=False)
+        check_real(name, v, 0.0, unit=unit, lo_open=False)
     speed_pi = design_speed_pi(motor, drive, scheme) if speed_pi is None else speed_pi
     Tf = default_filter_tc(speed_pi) if Tf is None else Tf
-    check_positive("Tf", Tf, "s")
+    check_real("Tf", Tf, 0.0, unit="s")
     Ts = drive.T_pwm
     S, P, _Tw = _position_plant(motor, drive, speed_pi)
     Cpi, Cd = _pid_parts(kp, ki, kd, Tf, Ts)
@@ -274,10 +274,10 @@ def position_pid_bounds(
     motor = MotorPars() if motor is None else motor
     drive = DrivePars() if drive is None else drive
     check_scheme(scheme)
-    check_range("ratio", ratio, 0.0, 1.0, "-, position crossover / speed bandwidth")
+    check_real("ratio", ratio, 0.0, 1.0, "-, position crossover / speed bandwidth", hi_open=True)
     speed_pi = design_speed_pi(motor, drive, scheme) if speed_pi is None else speed_pi
     Tf = default_filter_tc(speed_pi) if Tf is None else Tf
-    check_positive("Tf", Tf, "s")
+    check_real("Tf", Tf, 0.0, unit="s")
     Ts = drive.T_pwm
     _S, P, Tw = _position_plant(motor, drive, speed_pi)
     f_s = closed_loop_bandwidth(Tw)

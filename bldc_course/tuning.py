@@ -49,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import check_int, check_real
 from .objectives import safe_objectives
 from .params import ParameterError
 
@@ -105,30 +106,6 @@ _BLOCK = 2**22
 # ======================================================================================
 # Argument checks
 # ======================================================================================
-def _is_int(v):
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-
-
-def _check_int(name, value, lo):
-    if not _is_int(value) or value < lo:
-        raise ValueError(f"{name} = {value!r}: must be a whole number >= {lo}")
-    return int(value)
-
-
-def _check_real(name, value, lo, hi, lo_open=True, unit="-"):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(
-        value, (int, float, np.integer, np.floating)
-    ):
-        raise ValueError(f"{name} = {value!r}: must be a real number ({unit})")
-    v = float(value)
-    bad = not math.isfinite(v) or (v <= lo if lo_open else v < lo) or v > hi
-    if bad:
-        lo_s = f"{lo:g} {'<' if lo_open else '<='} {name}"
-        hi_s = f" <= {hi:g}" if math.isfinite(hi) else ""
-        raise ValueError(f"{name} = {value!r}: allowed is {lo_s}{hi_s}, finite ({unit})")
-    return v
-
-
 def _check_bounds(bounds):
     """Return ``(xl, xu)`` float arrays of shape (3,) from a PositionBounds or a pair."""
     if hasattr(bounds, "as_arrays"):
@@ -901,18 +878,18 @@ def tune(
 
     problem = PositionPIDProblem(evaluator, bounds)
     xl, xu = problem.xl.copy(), problem.xu.copy()
-    pop_size = _check_int("pop_size", pop_size, _MIN_POP)
-    n_gen = _check_int("n_gen", n_gen, 1)
+    pop_size = check_int("pop_size", pop_size, _MIN_POP)
+    n_gen = check_int("n_gen", n_gen, 1)
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % 2**32)
-    seed = _check_int("seed", seed, 0)
-    c_eta = _check_real("crossover_eta", crossover_eta, 0.0, math.inf)
-    c_prob = _check_real("crossover_prob", crossover_prob, 0.0, 1.0, lo_open=False)
-    c_pvar = _check_real("crossover_prob_var", crossover_prob_var, 0.0, 1.0, lo_open=False)
-    m_eta = _check_real("mutation_eta", mutation_eta, 0.0, math.inf)
-    m_prob = _check_real("mutation_prob", mutation_prob, 0.0, 1.0, lo_open=False)
+    seed = check_int("seed", seed, 0)
+    c_eta = check_real("crossover_eta", crossover_eta, 0.0, math.inf)
+    c_prob = check_real("crossover_prob", crossover_prob, 0.0, 1.0, lo_open=False)
+    c_pvar = check_real("crossover_prob_var", crossover_prob_var, 0.0, 1.0, lo_open=False)
+    m_eta = check_real("mutation_eta", mutation_eta, 0.0, math.inf)
+    m_prob = check_real("mutation_prob", mutation_prob, 0.0, 1.0, lo_open=False)
     m_pvar = 1.0 / problem.n_var if mutation_prob_var is None else mutation_prob_var
-    m_pvar = _check_real("mutation_prob_var", m_pvar, 0.0, 1.0, lo_open=False)
+    m_pvar = check_real("mutation_prob_var", m_pvar, 0.0, 1.0, lo_open=False)
     ref = None if ref_point is None else _check_ref(ref_point)
     if on_generation is not None and not callable(on_generation):
         raise TypeError(f"on_generation = {on_generation!r}: must be callable or None")
@@ -1288,7 +1265,8 @@ def _read_settings(path):
         )
     s = meta["settings"]
     for key, lo in (("pop_size", _MIN_POP), ("n_gen", 1), ("n_gen_done", 1)):
-        if key in s and not (_is_int(s[key]) and s[key] >= lo):
+        whole = isinstance(s.get(key), int) and not isinstance(s.get(key), bool)
+        if key in s and not (whole and s[key] >= lo):
             raise ValueError(
                 f"{path}: settings {key} = {s[key]!r}; expected a whole number >= {lo}"
             )
