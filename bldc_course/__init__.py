@@ -19,6 +19,8 @@ from .params import (
     paper_motor,
     paper_text_drive,
 )
+from .pareto import select_solutions
+from .runs import load_run, save_run
 from .simulate import (
     LoopCfg,
     Result,
@@ -26,7 +28,7 @@ from .simulate import (
     run_open_loop,
     simulate,
 )
-from .tuning import TuningRun, load_run, save_run, select_solutions, tune
+from .tuning import TuningRun, tune
 
 #: True under the notebook tests (``BLDC_COURSE_TEST=1``): heavy cells shrink.
 QUICK = os.environ.get("BLDC_COURSE_TEST") == "1"

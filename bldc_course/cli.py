@@ -307,7 +307,8 @@ def _tune(a) -> int:
     import warnings
     from pathlib import Path
 
-    from .tuning import _prepare_folder, _remove_created, _save_or_rescue, make_evaluator, tune
+    from .runs import prepare_folder, remove_created, save_or_rescue
+    from .tuning import make_evaluator, tune
 
     _whole("--pop", a.pop, 4, "the population size")
     _whole("--gen", a.gen, 1, "the number of generations")
@@ -327,16 +328,16 @@ def _tune(a) -> int:
             "its files, or choose another folder"
         )
     from .defaults import default_position_bounds
-    from .tuning import _check_population_memory
+    from .tuning import check_population_memory
 
     ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter))
     try:
-        _check_population_memory(a.pop, ev)  # before --out is made
+        check_population_memory(a.pop, ev)  # before --out is made
     except ParameterError as err:
         raise ParameterError(str(err).replace("pop_size = ", "--pop ")) from None
     had_files = folder.is_dir() and any(folder.iterdir())
     try:
-        top = _prepare_folder(folder, overwrite=a.overwrite)
+        top = prepare_folder(folder, overwrite=a.overwrite)
     except OSError as err:
         raise ParameterError(
             f"--out {out}: {err.strerror or err}; allowed is a folder that can be created "
@@ -355,7 +356,7 @@ def _tune(a) -> int:
                 progress=not a.no_progress,
             )
         except BaseException:
-            _remove_created(folder, top)  # no run: no empty folder left behind
+            remove_created(folder, top)  # no run: no empty folder left behind
             raise
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
@@ -370,7 +371,7 @@ def _tune(a) -> int:
         overwrite = False
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C waits
     try:
-        saved, err = _save_or_rescue(run, dest, overwrite=overwrite)
+        saved, err = save_or_rescue(run, dest, overwrite=overwrite)
     finally:
         signal.signal(signal.SIGINT, previous)
     if saved is None:
@@ -447,6 +448,7 @@ def main(argv=None) -> int:
 
     0 on success; 2 for bad input (one line on stderr naming what was wrong and what is
     allowed); 130 after Ctrl-C; 1 when a finished run could only be saved elsewhere.
+    ``argv`` is the list of arguments (default ``sys.argv[1:]``).
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     try:

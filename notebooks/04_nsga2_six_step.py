@@ -68,15 +68,10 @@ from bldc_course import (
     tune,
 )
 from bldc_course import objectives as obj
+from bldc_course.pareto import crowding_distance, hypervolume, non_dominated_fronts
+from bldc_course.runs import REPRODUCE_RTOL, tune_or_load
 from bldc_course.trajectory import time_optimal_motion
-from bldc_course.tuning import (
-    REPRODUCE_RTOL,
-    crowding_distance,
-    hypervolume,
-    make_evaluator,
-    non_dominated_fronts,
-    tune_or_load,
-)
+from bldc_course.tuning import make_evaluator
 from bldc_course.widgets import position_pid_panel
 
 SCHEME = "six-step"

@@ -62,8 +62,9 @@ from bldc_course import (
     simulate,
 )
 from bldc_course import objectives as obj
+from bldc_course.pareto import hypervolume
 from bldc_course.plant import back_emf_shape
-from bldc_course.tuning import REPRODUCE_RTOL, hypervolume, tune_or_load
+from bldc_course.runs import REPRODUCE_RTOL, tune_or_load
 from bldc_course.widgets import position_pid_panel
 
 POP = 10  # the paper's population size

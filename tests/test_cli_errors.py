@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from bldc_course.tuning import load_run
+from bldc_course.runs import load_run
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -285,12 +285,13 @@ def test_a_run_that_cannot_be_saved_at_the_end_is_saved_elsewhere(tmp_path):
     """--out passed the test write, then saving fails (the disk filled up, say): the run
     goes to a temporary folder, and the one line says where."""
     code = SYNTHETIC + (
-        "real = T.save_run\n"
+        "import bldc_course.runs as R\n"
+        "real = R.save_run\n"
         "def save_run(run, folder, **kw):\n"
         "    if 'bldc_course-unsaved-run-' not in str(folder):\n"
         "        raise OSError(28, 'No space left on device')\n"
         "    return real(run, folder, **kw)\n"
-        "T.save_run = save_run\n"
+        "R.save_run = save_run\n"
         "sys.exit(main(sys.argv[2:]))"
     )
     out = tmp_path / "res"

@@ -9,24 +9,32 @@ belongs to ``make bench``, benchmarks/run.py).
 import ast
 import importlib
 import inspect
+import pkgutil
 import re
 from pathlib import Path
 
 import pytest
 
-MODULES = [
-    "params", "plant", "inverter", "control", "simulate", "objectives", "trajectory",
-    "statespace", "linear",
-    "loops", "design", "checks", "tuning", "plots", "widgets", "stage1", "display",
-]  # fmt: skip
+import bldc_course
+
+#: Every module of the package, found on disk (a new module cannot be forgotten here).
+MODULES = sorted(
+    m.name.removeprefix("bldc_course.")
+    for m in pkgutil.walk_packages(bldc_course.__path__, "bldc_course.")
+    if not m.name.rsplit(".", 1)[-1].startswith("_") and m.name != "bldc_course.__main__"
+)
+#: Modules that draw or make widgets; every other one holds physics, numerics or I/O.
+PRESENTATION = {"plots", "plots.motor", "plots.speed_loop", "plots.fronts", "widgets",
+                "display"}  # fmt: skip
+
+
+def test_the_module_list_is_the_package():
+    assert {"simulate", "kernel", "defaults", "plots.fronts"} <= set(MODULES)
 
 
 def _public_functions():
     for name in MODULES:
-        try:
-            mod = importlib.import_module(f"bldc_course.{name}")
-        except ModuleNotFoundError:
-            continue
+        mod = importlib.import_module(f"bldc_course.{name}")
         for attr in getattr(mod, "__all__", []):
             obj = getattr(mod, attr)
             if inspect.isfunction(obj) or hasattr(obj, "py_func"):
@@ -43,10 +51,7 @@ def test_every_argument_is_documented(name, fn):
 
 
 #: Modules that hold physics or numerics: no plotting, no widgets.
-PHYSICS = [
-    "params", "plant", "inverter", "control", "kernel", "_jit", "simulate", "objectives",
-    "trajectory", "statespace", "linear", "loops", "design", "checks", "tuning", "stage1", "cli",
-]  # fmt: skip
+PHYSICS = [m for m in MODULES if m not in PRESENTATION] + ["_jit"]
 
 
 @pytest.mark.parametrize("name", PHYSICS)

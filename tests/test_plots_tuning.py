@@ -13,7 +13,8 @@ from matplotlib.figure import Figure
 
 from bldc_course import default_trajectory, plots, simulate
 from bldc_course import objectives as obj
-from bldc_course.tuning import hypervolume, select_solutions, tune
+from bldc_course.pareto import hypervolume, select_solutions
+from bldc_course.tuning import tune
 
 UNIT = re.compile(r"\(.+\)")
 XL = np.array([0.0, 0.0, 0.0])

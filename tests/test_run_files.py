@@ -13,9 +13,10 @@ import warnings
 import numpy as np
 import pytest
 
-from bldc_course import tuning
+from bldc_course import runs, tuning
 from bldc_course.params import ParameterError
-from bldc_course.tuning import TuningRun, load_run, save_run, tune
+from bldc_course.runs import load_run, save_run
+from bldc_course.tuning import TuningRun, tune
 
 XL = np.array([0.0, 0.0, 0.0])
 XU = np.array([50.0, 400.0, 0.5])  # kp (1/s), ki (1/s^2), kd (-)
@@ -324,29 +325,29 @@ def test_load_checks_a_hand_made_run_without_settings(tmp_path, full):
 # --- the folder ------------------------------------------------------------------------------
 def test_prepare_folder_creates_and_test_writes_and_cleans_up(tmp_path):
     deep = tmp_path / "a" / "b" / "c"
-    top = tuning._prepare_folder(deep)
+    top = runs.prepare_folder(deep)
     assert top == tmp_path / "a" and deep.is_dir() and list(deep.iterdir()) == []
-    tuning._remove_created(deep, top)
+    runs.remove_created(deep, top)
     assert not (tmp_path / "a").exists()
     (tmp_path / "f").write_text("mine")
     with pytest.raises(FileExistsError, match="is a file"):
-        tuning._prepare_folder(tmp_path / "f")
+        runs.prepare_folder(tmp_path / "f")
     with pytest.raises(OSError, match="cannot create the folder") as exc:
-        tuning._prepare_folder(tmp_path / "f" / "sub")
+        runs.prepare_folder(tmp_path / "f" / "sub")
     assert exc.value.filename == str(tmp_path / "f" / "sub")
     assert (tmp_path / "f").read_text() == "mine"
 
 
 def test_save_or_rescue_saves_elsewhere_when_saving_fails(full, tmp_path, monkeypatch):
-    real = tuning.save_run
+    real = runs.save_run
 
     def failing(run, folder, **kw):
         if "bldc_course-unsaved-run-" not in str(folder):
             raise OSError(28, "No space left on device")
         return real(run, folder, **kw)
 
-    monkeypatch.setattr(tuning, "save_run", failing)
-    path, err = tuning._save_or_rescue(full, tmp_path / "x")
+    monkeypatch.setattr(runs, "save_run", failing)
+    path, err = runs.save_or_rescue(full, tmp_path / "x")
     try:
         assert "No space left" in str(err) and "bldc_course-unsaved-run-" in path.name
         assert np.array_equal(load_run(path).F, full.F)
@@ -375,7 +376,7 @@ def synthetic(monkeypatch):
         ev.description = "synthetic"
         return ev
 
-    monkeypatch.setattr(tuning, "make_evaluator", make)
+    monkeypatch.setattr(runs, "make_evaluator", make)
     return stop
 
 
@@ -383,11 +384,11 @@ def test_tune_or_load_keeps_a_partial_run_and_never_reuses_it(tmp_path, syntheti
     synthetic[0] = 4  # warm-up call, then generations 1, 2, then Ctrl-C
     kw = dict(results=tmp_path, pop_size=4, n_gen=5, seed=0)
     with pytest.raises(KeyboardInterrupt, match=f"2 of 5 generations.*saved to {tmp_path / 'r'}"):
-        tuning.tune_or_load("r", "six-step", **kw)
+        runs.tune_or_load("r", "six-step", **kw)
     with pytest.warns(RuntimeWarning, match="interrupted run"):
         assert load_run(tmp_path / "r").interrupted
     synthetic[0] = 0
-    run, info = tuning.tune_or_load("r", "six-step", **kw)
+    run, info = runs.tune_or_load("r", "six-step", **kw)
     assert not info["loaded"] and info["folder"] == tmp_path / "r-v2" and not run.interrupted
     with pytest.warns(RuntimeWarning):
         assert load_run(tmp_path / "r").interrupted  # kept as it was
@@ -395,11 +396,11 @@ def test_tune_or_load_keeps_a_partial_run_and_never_reuses_it(tmp_path, syntheti
 
 def test_tune_or_load_leaves_a_folder_that_does_not_load(tmp_path, synthetic):
     kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=0)
-    tuning.tune_or_load("r", "six-step", **kw)
+    runs.tune_or_load("r", "six-step", **kw)
     edit(tmp_path / "r", "pareto.csv", lines_edit(lambda L: L[:-1]))
     before = (tmp_path / "r" / "pareto.csv").read_text()
     with pytest.warns(RuntimeWarning, match="does not load, so it is left as it is"):
-        _, info = tuning.tune_or_load("r", "six-step", **kw)
+        _, info = runs.tune_or_load("r", "six-step", **kw)
     assert info["folder"] == tmp_path / "r-v2"
     assert (tmp_path / "r" / "pareto.csv").read_text() == before
 
@@ -408,4 +409,4 @@ def test_tune_or_load_refuses_an_unwritable_results_folder_before_tuning(tmp_pat
     (tmp_path / "file").write_text("x")
     synthetic[0] = 1  # would interrupt the warm-up: the refusal must come first
     with pytest.raises(OSError, match="cannot create the folder"):
-        tuning.tune_or_load("r", "six-step", results=tmp_path / "file", pop_size=4, n_gen=2)
+        runs.tune_or_load("r", "six-step", results=tmp_path / "file", pop_size=4, n_gen=2)

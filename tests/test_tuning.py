@@ -10,21 +10,17 @@ import warnings
 import numpy as np
 import pytest
 
-from bldc_course import tuning
+from bldc_course import runs, tuning
 from bldc_course.objectives import PENALTY_IAE, PENALTY_THD
-from bldc_course.tuning import (
+from bldc_course.pareto import (
     Choice,
-    PositionPIDProblem,
-    TuningRun,
     crowding_distance,
     hypervolume,
-    load_run,
-    make_evaluator,
     non_dominated_fronts,
-    save_run,
     select_solutions,
-    tune,
 )
+from bldc_course.runs import load_run, save_run
+from bldc_course.tuning import PositionPIDProblem, TuningRun, make_evaluator, tune
 
 XL = np.array([0.0, 0.0, 0.0])
 XU = np.array([50.0, 400.0, 0.5])  # kp (1/s), ki (1/s^2), kd (-): a box like the real one
@@ -611,7 +607,7 @@ def _scaled_model(monkeypatch, factor):
         scaled.check_batch = ev.check_batch
         return scaled
 
-    monkeypatch.setattr(tuning, "make_evaluator", make)
+    monkeypatch.setattr(runs, "make_evaluator", make)
 
 
 def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path, monkeypatch):
@@ -619,7 +615,7 @@ def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path
     the last digits keeps it), and a run whose front the model no longer gives (here off
     by 1e-9, as a reordered sum in the kernel would make it) is made again in a new
     folder, the old one left as it was."""
-    from bldc_course.tuning import REPRODUCE_RTOL, tune_or_load
+    from bldc_course.runs import REPRODUCE_RTOL, tune_or_load
 
     factor = [1.0]
     _scaled_model(monkeypatch, factor)
@@ -646,7 +642,7 @@ def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path
 def test_tune_or_load_reloads_a_run_in_which_every_candidate_failed(tmp_path):
     """0.05 s ends before the first move: no motion, every candidate takes the penalty and
     the front is empty. Loading such a run checks its evaluations instead (no IndexError)."""
-    from bldc_course.tuning import tune_or_load
+    from bldc_course.runs import tune_or_load
 
     kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.05)
     with pytest.warns(RuntimeWarning, match="no feasible candidate"):

@@ -353,7 +353,7 @@ def fronts_compared(runs, labels=None, *, ref_point=None, numbers=True, title=No
         Left: the fronts, f2 (-) against f1 (rad s), numbered, with the reference point.
         Right: the hypervolume of each front (rad s) against that reference point.
     """
-    from ..tuning import hypervolume
+    from ..pareto import hypervolume
 
     if isinstance(runs, Mapping):
         labels = list(runs.keys())
