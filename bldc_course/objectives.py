@@ -66,6 +66,12 @@ PENALTY_THD = 1.0e6
 
 # An energy below this fraction of the record's total energy is rounding noise (-).
 _REL_ENERGY_FLOOR = 1e-24
+# Relative rounding allowed between a mean of squares and the square of a mean (-), taken
+# of the larger of the two but never of less than the smallest normal double (N^2 m^2):
+# below it a double has no relative precision left (a square of 2e-162 N m rounds to 0 or
+# to the denormal 5e-324), so any difference there is rounding.
+_SQ_REL_TOL = 1e-9
+_SQ_FLOOR = 2.2250738585072014e-308
 # Tolerance (samples) for "a whole number of periods spans a whole number of samples".
 _SAMPLE_TOL = 1e-6
 
@@ -376,8 +382,9 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
         :data:`F_CUT_DEFAULT`.
     torque_sq : array_like, shape of ``torque``, optional
         Bin means of torque^2 (N^2 m^2). Must not fall below ``torque**2`` by more than
-        rounding (mean of squares >= square of mean). Given, f2 measures the continuous
-        torque (see above); omitted, the series as sampled.
+        rounding (mean of squares >= square of mean; 1e-9 of the larger, and values
+        below the smallest normal double, 2.2e-308 N^2 m^2, count as equal). Given, f2
+        measures the continuous torque (see above); omitted, the series as sampled.
 
     Returns
     -------
@@ -520,11 +527,11 @@ def _refuse_bad_bins(bad, x, sq):
     if np.any(bad >= 0):
         n = x.shape[-1]
         j = int(np.argmax(bad >= 0))
-        idx = list(np.unravel_index(j * n + int(bad[j]), x.shape))
+        idx = [int(i) for i in np.unravel_index(j * n + int(bad[j]), x.shape)]
         raise ValueError(
-            f"torque_sq{idx} = {sq[tuple(idx)]!r} < torque{idx}**2 = "
-            f"{x[tuple(idx)] ** 2!r}: a bin mean of torque^2 cannot be below the "
-            "square of the bin mean"
+            f"torque_sq{idx} = {float(sq[tuple(idx)])!r} < torque{idx}**2 = "
+            f"{float(x[tuple(idx)]) ** 2!r}: a bin mean of torque^2 cannot be below the "
+            "square of the bin mean by more than rounding (1e-9 of the larger)"
         )
 
 
@@ -653,8 +660,9 @@ def _bin_sums(x, sq):
     """Per row of the bin means ``x`` and the bin means of the square ``sq`` (k, n):
     ``sum x^2``, ``sum (x - mean)^2``, ``sum max(sq - x^2, 0)`` (the intra-bin
     energy times fs), the first sample with ``sq`` below ``x^2`` by more than 1e-9 of
-    the larger (-1 if none), and ``x - mean`` (k, n) for the spectrum. Compiled: two
-    passes instead of a dozen array operations."""
+    the larger, or of the smallest normal double if both are below it (-1 if none), and
+    ``x - mean`` (k, n) for the spectrum. Compiled: two passes instead of a dozen array
+    operations."""
     k, n = x.shape
     xc = np.empty((k, n))
     s_x2 = np.empty(k)
@@ -671,7 +679,7 @@ def _bin_sums(x, sq):
             sx += xi
             sxx += x2
             var = sq[j, i] - x2
-            if var < -1e-9 * max(abs(sq[j, i]), x2) and bad[j] < 0:
+            if var < -_SQ_REL_TOL * max(abs(sq[j, i]), x2, _SQ_FLOOR) and bad[j] < 0:
                 bad[j] = i
             if var > 0.0:
                 sv += var
@@ -777,7 +785,8 @@ def ripple_ratio(torque_mean, torque_sq_mean):
     ------
     ValueError
         If an input is not finite or the mean of squares is below the squared mean by
-        more than rounding (1e-9 relative).
+        more than rounding (1e-9 relative, of at least the smallest normal double
+        2.2e-308 N^2 m^2: values that small have no relative precision).
     """
     m = np.asarray(torque_mean, dtype=float)
     ms = np.asarray(torque_sq_mean, dtype=float)
@@ -786,7 +795,7 @@ def ripple_ratio(torque_mean, torque_sq_mean):
             raise ValueError(f"{name} contains NaN or inf: must be finite")
     m, ms = np.broadcast_arrays(m, ms)
     var = ms - m * m
-    bad = var < -1e-9 * np.maximum(np.abs(ms), m * m)
+    bad = var < -_SQ_REL_TOL * np.maximum(np.maximum(np.abs(ms), m * m), _SQ_FLOOR)
     if np.any(bad):
         i = np.unravel_index(int(np.argmax(bad)), bad.shape)
         raise ValueError(
