@@ -10,7 +10,7 @@ import ast
 import inspect
 import textwrap
 
-__all__ = ["show_code", "table"]
+__all__ = ["show_code", "table", "markdown_table"]
 
 
 def show_code(func):
@@ -32,6 +32,9 @@ def show_code(func):
 def table(header, rows):
     """Display a Markdown table in the notebook.
 
+    A ``|`` inside a title or a cell (``|S|``, a magnitude) is escaped as ``\\|``, so it
+    shows as itself instead of ending the cell.
+
     Parameters
     ----------
     header : sequence of str
@@ -41,6 +44,28 @@ def table(header, rows):
     """
     from IPython.display import Markdown, display
 
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    display(Markdown("\n".join(out)))
+    display(Markdown(markdown_table(header, rows)))
+
+
+def markdown_table(header, rows):
+    """The Markdown text :func:`table` displays (one line per row, ``|`` escaped).
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column titles.
+    rows : iterable of sequences
+        One sequence of cells per row (formatted with ``str``).
+
+    Returns
+    -------
+    str
+        The table, header line and separator first.
+    """
+
+    def cell(c):
+        return str(c).replace("|", "\\|")
+
+    out = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
+    return "\n".join(out)

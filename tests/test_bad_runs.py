@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from bldc_course import objectives as obj
+from bldc_course.display import markdown_table
 from bldc_course.params import DrivePars, MotorPars
 from bldc_course.trajectory import time_optimal_motion
 
@@ -86,3 +87,13 @@ def test_the_lagged_time_optimal_torque_of_lecture_4_has_an_f2():
     x, sq = T.reshape(-1, 10).mean(axis=1), (T**2).reshape(-1, 10).mean(axis=1)
     assert np.any(sq < x * x)  # the rounding that was refused
     assert 1.0 < obj.torque_distortion(x, 1e4, torque_sq=sq) < 10.0
+
+
+# --- 5. Markdown tables ------------------------------------------------------------------------
+def test_markdown_table_escapes_pipes_in_titles_and_cells():
+    text = markdown_table(["scheme", "max |S|"], [["six-step", "|x| = 1.3"], ["foc", 2.0]])
+    lines = text.splitlines()
+    assert lines[0] == r"| scheme | max \|S\| |"
+    assert lines[2] == r"| six-step | \|x\| = 1.3 |"
+    for line in lines:  # every line has two cells: three unescaped pipes
+        assert len(line.replace(r"\|", "")) - len(line.replace(r"\|", "").replace("|", "")) == 3
