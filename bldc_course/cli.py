@@ -123,22 +123,39 @@ def _simulate(a) -> dict:
 
 
 def _summary(res) -> dict:
+    def num(x):  # None stays None (a figure the run does not have), NaN and inf become None
+        return None if x is None else _finite_or_none(x)
+
     s = res.summary()
-    out = {k: _finite_or_none(s[k]) for k in ("speed_mean", "current_peak", "torque_mean")}
-    out["torque_ripple"] = _finite_or_none(s["torque_ripple"])
+    keys = ("window_start", "window_end", "speed_mean", "current_peak", "torque_mean",
+            "torque_ac_rms", "torque_ripple")  # fmt: skip
+    out = {k: num(s[k]) for k in keys}
     out["failed"] = s["failed"]
-    out["energy"] = {k: float(v) for k, v in s["energy"].items()}
+    if "settled" in s:
+        out["settled"] = s["settled"]
+        out["hold_error"] = num(s["hold_error"])
+    out["reason"] = s["reason"]
+    out["energy"] = {k: num(v) for k, v in s["energy"].items()}
     return out
 
 
 _UNITS = {
+    "window_start": "s",
+    "window_end": "s",
     "speed_mean": "rad/s",
     "current_peak": "A",
     "torque_mean": "N m",
+    "torque_ac_rms": "N m",
     "torque_ripple": "-",
+    "hold_error": "rad",
     "iae": "rad s",
     "thd": "-",
     "final_error": "rad",
+}
+
+#: What the human-readable output adds after a figure's unit (the JSON keys stay plain).
+_NOTES = {
+    "window_start": "(the statistics window: speed_mean .. torque_ripple)",
 }
 
 
@@ -147,10 +164,16 @@ def _print_human(d):
         if k == "energy":
             print("energy (J):")
             for ek, ev in v.items():
-                print(f"  {ek:<10s} {ev: .6g}")
+                print(f"  {ek:<10s} {'None' if ev is None else f'{ev: .6g}'}")
+        elif k == "reason":
+            if v is not None:
+                print(f"{k:<17s}{v}")
         else:
-            unit = _UNITS.get(k, "")
-            print(f"{k:<14s} {v if isinstance(v, bool) or v is None else f'{v:.6g}'} {unit}")
+            shown = v if isinstance(v, bool) or v is None else f"{v:.6g}"
+            note = _NOTES.get(k, "")
+            if k == "torque_ripple" and v is None:
+                note = "(|torque_mean| below a tenth of the torque's RMS: see torque_ac_rms)"
+            print(f"{k:<17s}{shown} {_UNITS.get(k, '')}  {note}".rstrip())
 
 
 def _tune(a) -> int:

@@ -39,6 +39,8 @@ __all__ = [
     "check_cutoff",
     "safe_objectives",
     "ripple_ratio",
+    "hold_error",
+    "SETTLE_TOL",
 ]
 
 #: Default cutoff of :func:`torque_distortion` between demanded torque and ripple (Hz).
@@ -63,6 +65,14 @@ PENALTY_IAE = 1.0e6
 
 #: Penalty for f2 (and cap of :func:`torque_distortion`, :func:`ripple_ratio`) (-).
 PENALTY_THD = 1.0e6
+
+#: Settling tolerance of a closed-loop run (rad): the loop has settled when the position
+#: error stays within it over the second half of the final hold (:func:`hold_error`).
+#: 0.05 rad (2.9 degrees) is 1.6 % of the default trajectory's largest move (pi rad), in
+#: the 2 % band :func:`move_metrics` settles to, and 30 to 50 times the final errors of
+#: the tuned fronts (about 1 mrad); a limit cycle or a loop that runs away leaves it by
+#: far (the gains 1e12 1/s, 1e12 1/s^2, 1e12 chatter 1.1 rad off the target).
+SETTLE_TOL = 0.05
 
 # An energy below this fraction of the record's total energy is rounding noise (-).
 _REL_ENERGY_FLOOR = 1e-24
@@ -459,12 +469,13 @@ def _closed_loop_objectives(dt, r, m, x, sq, fs, k_cut, fail):
     :func:`iae` of ``r`` and ``m`` (rad) over the steps ``dt`` (s) and
     :func:`torque_distortion` of the bin means ``x`` with ``torque_sq=sq`` at rate ``fs``
     (Hz), low band up to bin ``k_cut``, then :func:`safe_objectives` with ``ok = fail <=
-    0`` (the kernel's failure flags), and the final error ``|r - m|`` at the last sample
-    (rad, ``PENALTY_IAE`` where failed). Without the argument checks (the simulation calls
-    this on its own samples, the cutoff checked before the run): the same arithmetic as
-    the public functions, to the bit, in two compiled calls and one FFT (row views of the
-    kernel's output taken as they are: no copies; after the kernel every numpy operation
-    runs with cold caches, so fewer of them is what counts)."""
+    0`` (the run's failure flags: the kernel's, or the simulation's energy check), and
+    the final error ``|r - m|`` at the last sample (rad, ``PENALTY_IAE`` where failed).
+    Without the argument checks (the simulation calls this on its own samples, the cutoff
+    checked before the run): the same arithmetic as the public functions, to the bit, in
+    two compiled calls and one FFT (row views of the kernel's output taken as they are:
+    no copies; after the kernel every numpy operation runs with cold caches, so fewer of
+    them is what counts)."""
     n = x.shape[-1]
     f1, s_x2, s_xc2, s_var, bad, xc, any_bad = _closed_loop_sums(dt, r, m, x, sq)
     if any_bad:  # a Python bool: no array operation on the path that never raises
@@ -808,6 +819,81 @@ def ripple_ratio(torque_mean, torque_sq_mean):
     if out.ndim == 0:
         return float(out)
     return out
+
+
+def hold_error(reference, measured):
+    """Largest position error over the second half of the final hold (rad).
+
+    The final hold is the trailing stretch of samples in which the reference keeps its
+    last value (after the last move of a move-and-hold trajectory); its second half, at
+    least the last sample, is where a loop that settles has settled. A reference that
+    moves up to its last sample leaves only that sample: the result is then the final
+    error. Compared with :data:`SETTLE_TOL` it tells a settled loop from a limit cycle,
+    an unstable loop or one too slow for the hold.
+
+    Parameters
+    ----------
+    reference : array_like, shape (n,) or (k, n)
+        Position reference at the samples (rad), finite; a 1-D reference is shared by
+        all rows of a 2-D ``measured``.
+    measured : array_like, shape (n,) or (k, n)
+        Measured position (rad), one row per candidate; a non-finite sample in the window
+        makes that row's result NaN.
+
+    Returns
+    -------
+    error : float or numpy.ndarray, shape (k,)
+        ``max |reference - measured|`` over the window (rad).
+    start : int or numpy.ndarray, shape (k,)
+        Index of the window's first sample (-).
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match, a row is empty, or ``reference`` is not finite.
+    """
+    m = _signal("measured", measured, finite=False)
+    r = _signal("reference", reference, n=m.shape[-1])
+    if m.shape[-1] < 1:
+        raise ValueError("measured has no samples: need at least one")
+    if r.ndim == 2 and m.ndim == 2 and r.shape[0] != m.shape[0]:
+        raise ValueError(
+            f"reference has {r.shape[0]} rows and measured {m.shape[0]}: must be equal "
+            "(or give a 1-D reference shared by all rows)"
+        )
+    err, start = _hold_rows(np.atleast_2d(r), np.atleast_2d(m))
+    if r.ndim == 1 and m.ndim == 1:
+        return float(err[0]), int(start[0])
+    return err, start
+
+
+@jit
+def _hold_rows(r, m):
+    """:func:`hold_error` per row, without checks: ``(error (rad), first index)``; ``r``
+    has one row (shared) or as many as ``m`` (k, n)."""
+    k = max(r.shape[0], m.shape[0])
+    n = m.shape[1]
+    err = np.empty(k)
+    start = np.empty(k, dtype=np.int64)
+    for j in range(k):
+        jr = j if r.shape[0] > 1 else 0
+        jm = j if m.shape[0] > 1 else 0
+        last = r[jr, n - 1]
+        i0 = n - 1
+        while i0 > 0 and r[jr, i0 - 1] == last:
+            i0 -= 1
+        s = i0 + (n - i0) // 2  # the second half of the hold, its last sample at least
+        e = 0.0
+        for i in range(s, n):
+            d = abs(r[jr, i] - m[jm, i])
+            if d != d:  # a NaN stays NaN
+                e = d
+                break
+            if d > e:
+                e = d
+        err[j] = e
+        start[j] = s
+    return err, start
 
 
 def move_metrics(t, theta, trajectory, tol=0.02):

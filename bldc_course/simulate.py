@@ -12,6 +12,7 @@ import functools
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +39,38 @@ __all__ = [
 
 SCHEMES = {"six-step": K.SCHEME_SIX_STEP, "foc": K.SCHEME_FOC}
 FIDELITIES = {"switching": 0, "average": 1}
+
+#: Largest initial speed, as a multiple of the no-load speed ``Vdc / (2 ke)`` (-). The
+#: kernel freezes the back-EMF over an interval of up to ``dt_max`` (50 us); at 10 x the
+#: paper motor's no-load speed the electrical angle turns 0.45 rad in that time and the
+#: energy balance still closes to 0.1 % (six-step) and 0.25 % (FOC) of its largest term,
+#: at 50 x six-step's is off by 1.6 % and at 78 x (1e4 rad/s) by 3 %: the numerics no
+#: longer hold.
+OMEGA0_MAX = 10.0
+
+#: Largest load torque, as a multiple of the stall torque ``ke Vdc / R`` (-) (two phases
+#: in series at full duty; 0.1 N m for the paper's motor at 12 V). A load beyond a few
+#: stall torques is more than the motor can hold or brake at any speed: the rotor runs
+#: away until the kernel's guard (100 x the no-load speed) stops the run, flagged
+#: ``failed``. Three orders of magnitude beyond stall a load is a slip of units; it is
+#: refused before the run.
+LOAD_MAX = 1000.0
+
+#: Largest electrical angle ``p |theta|`` a run may start at (rad): a double resolves an
+#: angle of 1e6 rad to 1.2e-10 rad; beyond, the Hall sectors and the back-EMF shape lose
+#: their resolution (at 1e20 rad a step of the angle rounds away entirely).
+ANGLE_MAX = 1e6
+
+#: Largest energy-balance residual of a run, as a share of its largest energy term (-),
+#: beyond which the run is flagged ``failed`` (the numerics did not hold). Valid runs
+#: close the balance to 0.2 % of it or better: over the 6700 runs of the tests and the
+#: lectures (tuning included) at most 0.2 % (a 20 us electrical time constant), most of
+#: them 0.01-0.05 %; the tests ask for 0.1 % of the DC energy.
+ENERGY_TOL = 1e-2
+
+#: :meth:`Result.summary` gives the relative torque ripple only where the mean torque is
+#: at least this share of the torque's RMS (-).
+RIPPLE_MEAN_SHARE = 0.1
 
 
 class Series(dict):
@@ -114,10 +147,23 @@ class Result:
         ``friction`` loss, ``load`` work, change of ``kinetic`` and ``magnetic`` energy,
         and ``residual`` = dc minus the other five.
     stats : dict
-        Over the statistics window (the last half by default): ``speed_mean`` (rad/s),
-        ``current_peak`` (A), ``torque_mean`` (N m), ``torque_rms`` (N m),
-        ``torque_ripple`` (-, RMS of torque minus its mean over |mean|), ``failed``
-        (bool, the run diverged), ``n_intervals`` (-).
+        Over the statistics window ``window`` (the last half by default; up to the abort
+        for a run that diverged): ``speed_mean`` (rad/s), ``current_peak`` (A, the
+        largest phase current at the ends of the kernel's intervals), ``torque_mean``
+        (N m), ``torque_rms`` (N m), ``torque_ac_rms`` (N m, RMS of torque minus its
+        mean: the ripple), ``torque_ripple`` (-, ``torque_ac_rms`` over |mean|, inf for
+        a zero mean; see :meth:`summary` for when it means something), ``n_intervals``
+        (-); and over the whole run: ``diverged`` (bool, the kernel's guard stopped the
+        run), ``t_diverged`` (s, when; 0 if it did not), ``energy_error`` (-, |residual|
+        over the largest energy term; inf if not finite) and ``failed`` (bool: diverged,
+        or the numerics did not hold: an energy error above :data:`ENERGY_TOL`, or a mean
+        square of the torque below zero).
+    window : tuple of float
+        Start and end of the statistics window (s).
+    objectives : dict
+        Closed loop only (:func:`simulate`): ``iae`` (rad s), ``thd`` (-),
+        ``final_error`` (rad), ``failed`` (bool), ``hold_error`` (rad), ``settled``
+        (bool); see :func:`simulate`.
     """
 
     t: np.ndarray
@@ -128,6 +174,7 @@ class Result:
     settings: dict = field(default_factory=dict)
     single: bool = False
     objectives: dict = field(default_factory=dict)
+    limits: dict = field(default_factory=dict)
 
     def __getattr__(self, name):
         series = self.__dict__.get("series", {})
@@ -139,24 +186,117 @@ class Result:
         return list(super().__dir__()) + list(self.series) + list(Series.DERIVED)
 
     def summary(self, k: int = 0) -> dict:
-        """The scalar figures of candidate k as a plain dict (SI units)."""
+        """The scalar figures of candidate k as a plain dict (SI units).
+
+        Keys: ``speed_mean`` (rad/s), ``current_peak`` (A), ``torque_mean`` (N m),
+        ``torque_ripple`` (-), ``torque_ac_rms`` (N m), over the statistics window
+        ``window_start`` .. ``window_end`` (s; the last half of the run by default, so a
+        start-up transient is not in them: ``run_open_loop(..., stats_from=0)`` takes the
+        whole run; a diverged run's window ends where it was stopped, and its figures
+        are None if that was before the window); ``failed`` (bool) and ``reason`` (str, or
+        None); ``energy`` (J, over the whole run, as :attr:`energy`). A closed-loop run adds
+        ``settled`` (bool) and ``hold_error`` (rad) of its :attr:`objectives`.
+
+        ``torque_ripple`` is the relative ripple ``torque_ac_rms / |torque_mean|``. It is
+        None where the mean is less than :data:`RIPPLE_MEAN_SHARE` (a tenth) of the
+        torque's RMS: a torque that averages to nearly nothing (a hold, a move and its
+        braking, friction alone) has a ratio that measures how small the mean is, not
+        the ripple (the default closed loop's mean of 2e-6 N m gives thousands); read
+        ``torque_ac_rms`` there.
+
+        ``failed`` is True when the kernel's guard stopped a diverging run, when the
+        energy balance does not close to :data:`ENERGY_TOL` (the numerics did not hold)
+        or, closed loop, when the candidate was penalised (``objectives["failed"]``).
+        ``reason`` says which, in one line, or that a closed loop did not settle (its
+        position error over the final hold beyond
+        :data:`bldc_course.objectives.SETTLE_TOL`); None for a run that is neither.
+
+        Parameters
+        ----------
+        k : int
+            Candidate (row of the batch); 0 for a single candidate.
+        """
 
         def pick(x):
             a = np.asarray(x)
             return a.item() if a.ndim == 0 else a[k].item()
 
-        out = {
-            key: pick(self.stats[key])
-            for key in (
-                "speed_mean",
-                "current_peak",
-                "torque_mean",
-                "torque_ripple",
-            )
-        }
-        out["failed"] = bool(pick(self.stats["failed"]))
+        start, end = float(self.window[0]), float(self.window[1])
+        if pick(self.stats["diverged"]):
+            end = min(end, pick(self.stats["t_diverged"]))
+        keys = ("speed_mean", "current_peak", "torque_mean")
+        if end > start:
+            out = {key: pick(self.stats[key]) for key in keys}
+            tm = out["torque_mean"]
+            rms = pick(self.stats["torque_rms"])
+            meaningful = abs(tm) >= RIPPLE_MEAN_SHARE * rms and abs(tm) > 0.0
+            out["torque_ripple"] = pick(self.stats["torque_ripple"]) if meaningful else None
+            out["torque_ac_rms"] = pick(self.stats["torque_ac_rms"])
+        else:  # stopped before the window: no statistics
+            out = dict.fromkeys(keys + ("torque_ripple", "torque_ac_rms"))
+        out["window_start"] = start
+        out["window_end"] = max(end, start)
+        o = self.objectives
+        failed = bool(pick(self.stats["failed"]))
+        if o:
+            failed = failed or bool(pick(o["failed"]))
+            out["settled"] = bool(pick(o["settled"]))
+            out["hold_error"] = pick(o["hold_error"])
+        out["failed"] = failed
+        out["reason"] = self.reason(k)
         out["energy"] = {key: pick(v) for key, v in self.energy.items()}
         return out
+
+    def reason(self, k: int = 0):
+        """Why candidate k's figures are not a meaningful result, in one line, or None.
+
+        See :meth:`summary` (``failed``, ``reason``).
+
+        Parameters
+        ----------
+        k : int
+            Candidate (row of the batch); 0 for a single candidate.
+        """
+
+        def pick(x):
+            a = np.asarray(x)
+            return a.item() if a.ndim == 0 else a[k].item()
+
+        st, lim = self.stats, self.limits
+        if pick(st["diverged"]):
+            return (
+                f"diverged: at t = {pick(st['t_diverged']):.4g} s the phase currents or the "
+                "speed left the kernel's bounds (sum of |i| up to "
+                f"{lim.get('current', math.nan):.4g} A, 600 x the locked-rotor current; |speed| "
+                f"up to {lim.get('speed', math.nan):.4g} rad/s, 100 x the no-load speed) or "
+                "stopped being finite, and the run was stopped there"
+            )
+        err = pick(st["energy_error"])
+        if pick(st["failed"]):
+            return (
+                "the numerics do not hold: the energy balance is off by "
+                f"{100 * err:.3g} % of its largest term (allowed {100 * ENERGY_TOL:g} %; "
+                "valid runs close it to 0.2 % or better); the kernel's frozen back-EMF holds "
+                f"for speeds up to about {OMEGA0_MAX:g} x the no-load speed "
+                f"({lim.get('speed_no_load', math.nan) * OMEGA0_MAX:.6g} rad/s) and loads "
+                "the motor can hold"
+            )
+        o = self.objectives
+        if not o:
+            return None
+        if pick(o["failed"]):
+            return (
+                "penalised: an objective is undefined or at its penalty (no torque to "
+                "measure f2 against, or a non-finite result); the tuning ranks it last"
+            )
+        if not pick(o["settled"]):
+            return (
+                f"not settled: the position error reaches {pick(o['hold_error']):.3g} rad "
+                "in the second half of the final hold, beyond SETTLE_TOL = "
+                f"{obj.SETTLE_TOL:g} rad (a limit cycle, an unstable loop or one too "
+                "slow for the hold)"
+            )
+        return None
 
 
 def _check_duration(duration, drive):
@@ -209,17 +349,99 @@ def _check_memory(n_cand, n_out, n_per):
         )
 
 
+def _shown(value):
+    """``repr(value)`` on one line, at most 80 characters (for a refusal's message)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _finite(name, value, lo=None, hi=None):
     if type(value) is float or type(value) is int:  # the common case, without array reductions
         v = float(value)
         if math.isfinite(v) and (lo is None or v >= lo) and (hi is None or v <= hi):
             return np.asarray(v)
-    a = np.asarray(value, dtype=float)
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_shown(value)}: must be a number (or numbers)") from None
     if not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name} = {value!r}: must be finite numbers")
+        raise ParameterError(f"{name} = {_shown(value)}: must be finite numbers")
     if lo is not None and np.any(a < lo) or hi is not None and np.any(a > hi):
-        raise ParameterError(f"{name} = {value!r}: allowed is {lo:g} <= {name} <= {hi:g}")
+        rng = " <= ".join(([] if lo is None else [f"{lo:g}"]) + [name]
+                          + ([] if hi is None else [f"{hi:g}"]))  # fmt: skip
+        raise ParameterError(f"{name} = {_shown(value)}: allowed is {rng}")
     return a
+
+
+def _scalar(name, value, unit):
+    """A finite real number (a float), or a ParameterError naming ``name`` and ``unit``."""
+    a = _finite(name, value)
+    if a.ndim != 0:
+        raise ParameterError(f"{name} = {_shown(value)}: must be one number ({unit})")
+    return float(a)
+
+
+#: What each gain is, for the refusal of a negative one.
+_GAIN_NAMES = {
+    "position_gains": ("kp (1/s)", "ki (1/s^2)", "kd (-)"),
+    "speed_gains": ("kp", "ki"),
+    "current_gains": ("kp (V/A)", "ki (V/(A s))"),
+}
+
+
+def _nonnegative(name, g):
+    """Refuse a negative gain in the finite array ``g`` (last axis: the gains)."""
+    if g.size and g.min() < 0.0:
+        idx = tuple(int(i) for i in np.argwhere(g < 0.0)[0])
+        row = f" in row {idx[0]}" if g.ndim > 1 and g.shape[0] > 1 else ""
+        raise ParameterError(
+            f"{name}: {_GAIN_NAMES[name][idx[-1]]} = {float(g[idx]):g}{row}; allowed are "
+            "finite gains >= 0 (a negative gain turns its term's feedback positive: the loop "
+            "runs away or limit-cycles at its saturations, not a controller of this cascade)"
+        )
+    return g
+
+
+def _no_load_speed(motor, drive):
+    """Six-step no-load speed ``Vdc / (2 ke)`` (rad/s): the back-EMF of two phases in series
+    equal to the DC link."""
+    return drive.Vdc / (2.0 * motor.ke)
+
+
+def _stall_torque(motor, drive):
+    """Stall torque ``ke Vdc / R`` (N m): two phases in series at full duty, at rest."""
+    return motor.ke * drive.Vdc / motor.R
+
+
+def _check_omega0(omega0, motor, drive):
+    w = _scalar("omega0", omega0, "rad/s")
+    top = OMEGA0_MAX * _no_load_speed(motor, drive)
+    if abs(w) > top:
+        raise ParameterError(
+            f"omega0 = {w:g} rad/s: allowed is |omega0| <= {top:.6g} rad/s, {OMEGA0_MAX:g} x "
+            f"the no-load speed Vdc/(2 ke) = {top / OMEGA0_MAX:.6g} rad/s (beyond it the "
+            "kernel's frozen back-EMF no longer holds over an interval)"
+        )
+    return w
+
+
+def _check_load_peak(name, peak, motor, drive):
+    top = LOAD_MAX * _stall_torque(motor, drive)
+    if not peak <= top:
+        raise ParameterError(
+            f"{name}: |load torque| up to {peak:g} N m; allowed is at most {top:.6g} N m, "
+            f"{LOAD_MAX:g} x the stall torque ke Vdc/R = {top / LOAD_MAX:.6g} N m (a load "
+            "beyond a few stall torques already runs the rotor away)"
+        )
+
+
+def _check_angle(name, theta, motor, peak=False):
+    if not abs(theta) * motor.p <= ANGLE_MAX:
+        raise ParameterError(
+            f"{name} {'up to' if peak else '='} {theta:g} rad: allowed is |{name}| <= "
+            f"{ANGLE_MAX / motor.p:.6g} rad, an electrical angle p |{name}| of at most "
+            f"{ANGLE_MAX:g} rad (beyond it a double no longer resolves the angle)"
+        )
 
 
 @functools.lru_cache(maxsize=8)
@@ -229,14 +451,42 @@ def _constant(value, n):
     return np.full(n, value)
 
 
-def _load_profile(load_torque, n_periods, T):
+def _load_profile(load_torque, n_periods, T, motor, drive):
+    """The load torque at the control instants ``k T`` (N m): an array of ``n_periods``,
+    checked finite and within :data:`LOAD_MAX` stall torques."""
     if callable(load_torque):
         tk = np.arange(n_periods) * T  # only here: for a constant load it cost 4 % of the call
-        TL = np.asarray(load_torque(tk), dtype=float) * np.ones(n_periods)
+        try:
+            TL = np.asarray(load_torque(tk), dtype=float)
+            TL = TL * np.ones(n_periods)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                "load_torque: the function must return a number or one number per time it "
+                f"is given (N m), for an array of {n_periods} times (s)"
+            ) from None
+        if TL.shape != (n_periods,):
+            raise ParameterError(
+                f"load_torque: the function returned shape {TL.shape}: must be one number "
+                f"per time it is given ({n_periods},) (N m)"
+            )
         if not np.all(np.isfinite(TL)):
             raise ParameterError("load_torque: the profile contains NaN or inf")
+        _check_load_peak("load_torque", float(np.max(np.abs(TL), initial=0.0)), motor, drive)
         return TL
-    return _constant(float(_finite("load_torque", load_torque)), n_periods)  # checked finite
+    v = _scalar("load_torque", load_torque, "N m")
+    _check_load_peak("load_torque", abs(v), motor, drive)
+    return _constant(v, n_periods)
+
+
+def _check_dt_out(dt_out, cfg):
+    """A sample interval (s) the kernel resolves: finite and at least ``cfg.t_res``."""
+    v = _scalar("dt_out", dt_out, "s")
+    if not v >= cfg.t_res:
+        raise ParameterError(
+            f"dt_out = {dt_out!r}: allowed is dt_out >= t_res = {cfg.t_res:g} s (samples "
+            "closer than the event resolution are not resolved)"
+        )
+    return v
 
 
 def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0=0.0,
@@ -283,14 +533,27 @@ def _P_cached(motor, drive, cfg, scheme, locked_rotor, omega0, theta0, t_stat, d
 @functools.lru_cache(maxsize=16)
 def _sampled_cached(trajectory, n_per, T):
     tk = np.arange(n_per) * T
-    ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
-    TL = np.ascontiguousarray(trajectory.load_torque(tk), dtype=float)
-    return ref, TL
+    try:
+        ref = np.ascontiguousarray(trajectory.reference(tk), dtype=float)
+        TL = np.ascontiguousarray(trajectory.load_torque(tk), dtype=float)
+    except (TypeError, ValueError, AttributeError):
+        ref = TL = None
+    if ref is None or ref.shape != (n_per,) or TL.shape != (n_per,):
+        raise ParameterError(
+            f"trajectory = {_shown(trajectory)}: must be a bldc_course.trajectory.Trajectory, "
+            "or give one reference (rad) and one load torque (N m) per time of an array "
+            "through reference(t) and load_torque(t)"
+        )
+    if not (np.all(np.isfinite(ref)) and np.all(np.isfinite(TL))):
+        raise ParameterError("trajectory: the reference or the load torque contains NaN or inf")
+    peaks = (float(np.max(np.abs(ref))), float(TL.min()), float(TL.max()))
+    return ref, TL, peaks
 
 
 def _sampled(trajectory, n_per, T):
     """The trajectory at the control instants ``k T``: (reference (rad), load torque
-    (N m)); ``ref[0]`` is the reference at t = 0.
+    (N m), (max |reference| (rad), min and max load torque (N m))); ``ref[0]`` is the
+    reference at t = 0; checked finite.
 
     Kept for the last few (trajectory, n, T) when ``trajectory`` is a (frozen)
     :class:`~bldc_course.trajectory.Trajectory`: a tuning run simulates the same one
@@ -309,7 +572,7 @@ def _sampled(trajectory, n_per, T):
     return _sampled_cached.__wrapped__(trajectory, n_per, T)
 
 
-_LAST_SAMPLED: list = []  # [trajectory, n_per, T, (ref, TL)] of the last frozen one
+_LAST_SAMPLED: list = []  # [trajectory, n_per, T, (ref, TL, peaks)] of the last frozen one
 
 
 def run_kernel(P, cpar, gains, TL, ref, n_out, threads=None):
@@ -363,37 +626,48 @@ def make_result(P, out, en, st, n_out, single, settings) -> Result:
         series=series,
         energy=energy,
         stats=stats,
-        window=(P[K.P_TSTAT], t[-1] if n_out else 0.0),
+        # the kernel gathers the statistics from t_stat to the end of the run
+        window=(float(P[K.P_TSTAT]), float(settings.get("duration", t[-1] if n_out else 0.0))),
         settings=settings,
         single=single,
+        limits={
+            "current": float(P[K.P_DIVERGE_I]),
+            "speed": float(P[K.P_DIVERGE_W]),
+            "speed_no_load": float(P[K.P_VDC] / (2.0 * P[K.P_KE])),
+        },
     )
 
 
 def _figures(e, s):
     """Energies (J) and statistics of one candidate from its rows of the kernel's ``en``
     and ``st`` (lists of floats): ``(energy, stats)`` as :class:`Result` documents them."""
-    energy = {
-        "dc": e[K.E_DC],
-        "copper": e[K.E_CU],
-        "friction": e[K.E_FR],
-        "load": e[K.E_LOAD],
-        "kinetic": e[K.E_KIN1] - e[K.E_KIN0],
-        "magnetic": e[K.E_MAG1] - e[K.E_MAG0],
-    }
-    energy["residual"] = energy["dc"] - sum(
-        energy[k] for k in ("copper", "friction", "load", "kinetic", "magnetic")
-    )
+    dc, cu, fr, ld = e[K.E_DC], e[K.E_CU], e[K.E_FR], e[K.E_LOAD]
+    kin, mag = e[K.E_KIN1] - e[K.E_KIN0], e[K.E_MAG1] - e[K.E_MAG0]
+    res = dc - (((((0.0 + cu) + fr) + ld) + kin) + mag)  # as sum() adds them, to the bit
+    energy = {"dc": dc, "copper": cu, "friction": fr, "load": ld, "kinetic": kin,
+              "magnetic": mag, "residual": res}  # fmt: skip
     tw = max(s[K.S_TWIN], 1e-300)
     tm = s[K.S_TEINT] / tw
     tms = s[K.S_TE2INT] / tw
     var = max(tms - tm * tm, 0.0)
+    # the energy balance against its largest term: how far the numerics held (a NaN
+    # residual or term makes it inf)
+    scale = max(abs(dc), abs(cu), abs(fr), abs(ld), abs(kin), abs(mag))
+    err = abs(res) / scale if scale > 0.0 else abs(res)  # (nothing moved: every term is 0)
+    if not err <= 1e300:
+        err = math.inf
+    diverged = s[K.S_FAIL] > 0
     stats = {
         "speed_mean": s[K.S_WINT] / tw,
         "current_peak": s[K.S_IPEAK],
         "torque_mean": tm,
         "torque_rms": math.sqrt(tms) if tms >= 0.0 else math.nan,
+        "torque_ac_rms": math.sqrt(var),
         "torque_ripple": math.sqrt(var) / abs(tm) if abs(tm) > 0.0 else math.inf,
-        "failed": s[K.S_FAIL] > 0,
+        "failed": diverged or not (err <= ENERGY_TOL and tms >= 0.0),
+        "diverged": diverged,
+        "t_diverged": s[K.S_TFAIL],
+        "energy_error": err,
         "n_intervals": s[K.S_NINT],
     }
     return energy, stats
@@ -452,6 +726,16 @@ def run_open_loop(
     Returns
     -------
     Result
+        ``stats["failed"]`` and :meth:`Result.reason` flag a run the kernel stopped
+        (diverged) or whose numerics did not hold (its energy balance).
+
+    Raises
+    ------
+    ParameterError
+        On a value outside its range, naming it and what is allowed: ``omega0`` beyond
+        :data:`OMEGA0_MAX` no-load speeds, a load beyond :data:`LOAD_MAX` stall torques,
+        ``theta0`` beyond :data:`ANGLE_MAX` electrical radians, a ``dt_out`` below the
+        event resolution, or a run too large for memory.
     """
     motor, drive, cfg, _ = _resolve(motor, drive, cfg, None, inverter, scheme)
     n_per = _check_duration(duration, drive)
@@ -473,14 +757,15 @@ def run_open_loop(
             raise ParameterError(f"v_dq = {v_dq!r}: must be (vd, vq) or an (n, 2) array")
         single = g.ndim == 1
         gains = g.reshape(-1, 2)
-    for name, val in (("omega0", omega0), ("theta0", theta0)):
-        _finite(name, val)
-    if not (0.0 <= stats_from < 1.0):
+    _scalar("omega0", omega0, "rad/s")
+    if not locked_rotor:
+        _check_omega0(omega0, motor, drive)
+    _check_angle("theta0", _scalar("theta0", theta0, "rad"), motor)
+    frac = _scalar("stats_from", stats_from, "-")
+    if not (0.0 <= frac < 1.0):
         raise ParameterError(f"stats_from = {stats_from!r}: allowed is 0 <= stats_from < 1")
     if dt_out is not None:
-        _finite("dt_out", dt_out)
-        if dt_out <= 0:
-            raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+        _check_dt_out(dt_out, cfg)
     dur = n_per * drive.T_pwm
     t_stat = round(stats_from * n_per) * drive.T_pwm
     P = build_P(
@@ -489,7 +774,7 @@ def run_open_loop(
     )  # fmt: skip
     n_out = int(math.floor(dur / P[K.P_DTOUT] + 1e-9)) + 1
     _check_memory(gains.shape[0], n_out, n_per)
-    TL = _load_profile(load_torque, n_per, drive.T_pwm)
+    TL = _load_profile(load_torque, n_per, drive.T_pwm, motor, drive)
     cpar = np.zeros(ctl.N_CPAR)
     cpar[ctl.C_MODE] = ctl.MODE_OPEN
     cpar[ctl.C_ANGLE_COMP] = 1.0 if angle_compensation else 0.0
@@ -616,7 +901,23 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
     drive = drive or DrivePars()
     key = (scheme, motor, drive)
     if key not in _DESIGN_CACHE:
-        spd, cur, Tf = _design(scheme, motor, drive)
+        try:  # the warnings of a design that fails are its error's, not news of their own
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                spd, cur, Tf = _design(scheme, motor, drive)
+        except (ValueError, ArithmeticError) as err:
+            if isinstance(err, ParameterError):
+                raise
+            msg = " ".join(str(err).split())
+            raise ParameterError(
+                f"no default gains for this motor and drive (Vdc = {drive.Vdc:g} V, R = "
+                f"{motor.R:g} ohm, Ls = {motor.Ls:g} H, ke = {motor.ke:g} V s/rad, J = "
+                f"{motor.J:g} kg m^2): the linear design of the speed and current PI fails "
+                f"({msg}); it needs a motor and drive of physical size "
+                "(see bldc_course.linear)"
+            ) from None
+        for w in caught:  # a design that succeeds passes its warnings on
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
         out = {
             "position": [300.0, 1000.0, 0.0],
             "speed": [spd.kp, spd.ki],
@@ -825,27 +1126,49 @@ def simulate_speed(
     -------
     Result
         ``omega_ref`` holds the reference; ``command`` the duty (six-step) or q voltage.
+
+    Raises
+    ------
+    ParameterError
+        On a value outside its range, naming it and what is allowed (negative gains, a
+        load beyond :data:`LOAD_MAX` stall torques, and as :func:`run_open_loop`).
     """
     motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
     n_per = _check_duration(duration, drive)
     dflt = default_gains(scheme, motor, drive)
     g = _gain_rows("speed_gains", dflt["speed"] if speed_gains is None else speed_gains, 2)
+    _nonnegative("speed_gains", g)
     single = speed_gains is None or np.asarray(speed_gains).ndim == 1
     cur = _finite("current_gains", dflt["current"] if current_gains is None else current_gains)
-    _finite("dt_out", dt_out)
-    if dt_out <= 0:
-        raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+    if cur.shape != (2,):
+        raise ParameterError(
+            f"current_gains = {_shown(current_gains)}: two gains [kp (V/A), ki (V/(A s))]"
+        )
+    _nonnegative("current_gains", cur)
+    _check_dt_out(dt_out, cfg)
     T = drive.T_pwm
     n_out = int(math.floor(n_per * T / dt_out + 1e-9)) + 1
     _check_memory(g.shape[0], n_out, n_per)
     tk = np.arange(n_per) * T
     if callable(speed_ref):
-        ref = np.asarray(speed_ref(tk), dtype=float) * np.ones(n_per)
+        try:
+            ref = np.asarray(speed_ref(tk), dtype=float) * np.ones(n_per)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                "speed_ref: the function must return a number or one number per time it is "
+                f"given (rad/s), for an array of {n_per} times (s)"
+            ) from None
+        if ref.shape != (n_per,):
+            raise ParameterError(
+                f"speed_ref: the function returned shape {ref.shape}: must be one number per "
+                f"time it is given ({n_per},) (rad/s)"
+            )
     else:
-        ref = np.where(tk >= t_step, float(_finite("speed_ref", speed_ref)), 0.0)
+        step = _scalar("t_step", t_step, "s")
+        ref = np.where(tk >= step, _scalar("speed_ref", speed_ref, "rad/s"), 0.0)
     if not np.all(np.isfinite(ref)):
         raise ParameterError("speed_ref: the reference contains NaN or inf")
-    TL = _load_profile(load_torque, n_per, T)
+    TL = _load_profile(load_torque, n_per, T, motor, drive)
     P = build_P(motor, drive, cfg, scheme, t_stat=round(0.5 * n_per) * T, dt_out=dt_out)
     cpar = _closed_cpar(scheme, ctl.MODE_SPEED, g[0], cur, loop, drive, 0.0)
     gains = np.hstack([g, np.zeros((g.shape[0], 1))])
@@ -909,24 +1232,50 @@ def simulate(
     Result
         With ``objectives``: ``iae`` (rad s), ``thd`` (-, f2), ``final_error`` (rad),
         ``failed`` (bool); finite for every candidate (failed ones get the penalties).
+        ``failed`` is what the tuning penalises: the kernel aborted a diverging run, the
+        energy balance did not close (``stats["failed"]``: the numerics did not hold),
+        or an objective is undefined (:func:`~bldc_course.objectives.safe_objectives`).
+        ``hold_error`` (rad) is the largest position error over the second half of the
+        final hold (:func:`~bldc_course.objectives.hold_error`), and ``settled`` (bool)
+        says that the run did not fail and that error stays within
+        :data:`~bldc_course.objectives.SETTLE_TOL` (0.05 rad). A loop in a limit cycle,
+        unstable under its saturations or too slow for the hold is not settled, yet not
+        failed: its objectives are valid, and dominated. ``Result.summary`` and
+        ``Result.reason`` give the reason in one line.
+
+    Raises
+    ------
+    ParameterError
+        On a value outside its range, naming it and what is allowed: a negative or
+        non-finite gain, a load beyond :data:`LOAD_MAX` stall torques, a reference beyond
+        :data:`ANGLE_MAX` electrical radians, a ``dt_out`` below the event resolution, a
+        record too short for f2, or a run too large for memory.
     """
     motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
     if trajectory is None:
-        trajectory = default_trajectory(seed=seed)
+        try:
+            trajectory = default_trajectory(seed=seed)
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
     if duration is None:
-        duration = trajectory.duration
+        duration = getattr(trajectory, "duration", None)
     n_per = _check_duration(duration, drive)
     dflt, d_pos, d_spd, d_cur = _design_defaults(scheme, motor, drive)
-    pos = d_pos if position_gains is None else _gain_rows("position_gains", position_gains, 3)
+    if position_gains is None:
+        pos = d_pos
+    else:
+        pos = _nonnegative("position_gains", _gain_rows("position_gains", position_gains, 3))
     single = position_gains is None or np.asarray(position_gains).ndim == 1
     spd = d_spd if speed_gains is None else _finite("speed_gains", speed_gains)
     cur = d_cur if current_gains is None else _finite("current_gains", current_gains)
     if spd.shape != (2,) or cur.shape != (2,):
         raise ParameterError("speed_gains and current_gains: two gains [kp, ki] each")
-    _finite("load_torque", load_torque)
-    _finite("dt_out", dt_out)
-    if dt_out <= 0:
-        raise ParameterError(f"dt_out = {dt_out!r}: must be > 0 s")
+    if speed_gains is not None:
+        _nonnegative("speed_gains", spd)
+    if current_gains is not None:
+        _nonnegative("current_gains", cur)
+    load = _scalar("load_torque", load_torque, "N m")
+    _check_dt_out(dt_out, cfg)
     T = drive.T_pwm
     dur = n_per * T
     n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
@@ -939,7 +1288,10 @@ def simulate(
             f"duration = {duration!r} s, dt_out = {dt_out!r} s: the torque objective f2 "
             f"cannot be formed: {err}"
         ) from None
-    ref, TL0 = _sampled(trajectory, n_per, T)
+    ref, TL0, (ref_peak, tl_lo, tl_hi) = _sampled(trajectory, n_per, T)
+    _check_angle("trajectory.reference", ref_peak, motor, peak=True)
+    _check_load_peak("trajectory and load_torque", max(abs(tl_lo + load), abs(tl_hi + load)),
+                     motor, drive)  # fmt: skip
     P = _P_cached(motor, drive, cfg, scheme, False, 0.0, float(ref[0]), round(0.5 * n_per) * T,
                   dt_out)  # fmt: skip
     # a new array when a load is added (the cached one stays as sampled); the kernel only
@@ -963,14 +1315,22 @@ def simulate(
     # obj.iae, obj.torque_distortion and obj.safe_objectives without their argument checks
     # (the samples are this function's own, the cutoff was checked above): the same
     # arithmetic, to the bit. A non-finite end makes the IAE's last trapezoid, and so f1,
-    # non-finite: failed
+    # non-finite: failed. A run whose energy balance did not close (its numerics did not
+    # hold) fails as one the kernel aborted
+    fail = st[:, K.S_FAIL]
+    bad = np.atleast_1d(res.stats["failed"])
+    if bad.any():
+        fail = np.where(bad, 1.0, fail)
     with np.errstate(all="ignore"):
         f1, f2, failed, final = obj._closed_loop_objectives(
             _time_axis(n_out, float(P[K.P_DTOUT]))[1], out[:, K.CH_REF], out[:, K.CH_TH],
             out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], fs, obj._low_band_top(fc, fs, n_out - 1),
-            st[:, K.S_FAIL],
+            fail,
         )  # fmt: skip
-    res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed}
+        hold, _ = obj._hold_rows(out[:, K.CH_REF], out[:, K.CH_TH])
+    settled = ~failed & (hold <= obj.SETTLE_TOL)
+    res.objectives = {"iae": f1, "thd": f2, "final_error": final, "failed": failed,
+                      "hold_error": hold, "settled": settled}  # fmt: skip
     if single:
         res.objectives = {k: v[0] for k, v in res.objectives.items()}
     res.settings["position_gains"] = pos.tolist()

@@ -168,20 +168,20 @@ def test_load_step_is_rejected(scheme):
 
 @pytest.mark.parametrize("scheme", ["six-step", "foc"])
 def test_unstable_gains_take_the_penalty_path(scheme):
-    from bldc_course.objectives import PENALTY_IAE
-
-    g = np.array([[300.0, 1000.0, 0.0], [-300.0, 0.0, 0.0], [1e7, 1e10, 10.0]])
+    """Huge gains stay bounded by the cascade's saturations: finite objectives, dominated
+    by the stable gains, and (the largest) flagged as not settled; negative gains are
+    positive feedback and refused before the run (tests/test_bad_runs.py has the rest)."""
+    g = np.array([[300.0, 1000.0, 0.0], [1e7, 1e10, 10.0], [1e12, 1e12, 1e12]])
     r = simulate(scheme, position_gains=g)
     o = r.objectives
-    assert not o["failed"][0]
+    assert not o["failed"].any() and o["settled"][0] and not o["settled"][2]
     assert all(np.isfinite(o[k]).all() for k in ("iae", "thd", "final_error"))
-    # a negative gain runs away from the reference: dominated by the stable one
-    assert o["iae"][1] > o["iae"][0] and o["final_error"][1] > 0.1
-    # positive feedback in the speed loop: the limits keep it bounded (a limit cycle), so
-    # it is not "failed" but dominated by far; divergence is the next test's
-    bad = simulate(scheme, position_gains=[300.0, 1000.0, 0.0], speed_gains=[-0.5, -100.0])
-    assert bad.objectives["iae"] > 10 * o["iae"][0]
-    assert np.isfinite(bad.objectives["iae"]) and bad.objectives["iae"] <= PENALTY_IAE
+    assert o["iae"][2] > o["iae"][0] and o["thd"][2] > 10 * o["thd"][0]
+    assert o["final_error"][2] > 0.1
+    with pytest.raises(ParameterError, match="position_gains: kp.*-300.*>= 0"):
+        simulate(scheme, position_gains=[[300.0, 1000.0, 0.0], [-300.0, 0.0, 0.0]])
+    with pytest.raises(ParameterError, match="speed_gains: kp = -0.5.*>= 0"):
+        simulate(scheme, position_gains=[300.0, 1000.0, 0.0], speed_gains=[-0.5, -100.0])
 
 
 @pytest.mark.parametrize("scheme", ["six-step", "foc"])
