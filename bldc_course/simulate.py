@@ -21,7 +21,7 @@ import numpy as np
 from . import control as ctl
 from . import kernel as K
 from . import objectives as obj
-from .params import DrivePars, MotorPars, ParameterError, SimCfg
+from .params import DT_MAX_DEFAULT, DrivePars, MotorPars, ParameterError, SimCfg
 from .plant import SHAPE_CODES
 
 __all__ = [
@@ -67,6 +67,15 @@ ANGLE_MAX = 1e6
 #: lectures (tuning included) at most 0.2 % (a 20 us electrical time constant), most of
 #: them 0.01-0.05 %; the tests ask for 0.1 % of the DC energy.
 ENERGY_TOL = 1e-2
+
+#: A run whose kernel intervals (all candidates) are estimated above this count gets a
+#: one-line RuntimeWarning before it starts (-): at the kernel's 1-5 million intervals a
+#: second, a minute or more. The default closed loop takes 2.4e4 (six-step) to 6.4e4
+#: (FOC); the largest run of the tests and lectures is estimated at 8.4e5.
+INTERVALS_WARN = 1e8
+
+#: A run estimated above this count of kernel intervals is refused (-): hours of CPU time.
+INTERVALS_MAX = 1e10
 
 #: :meth:`Result.summary` gives the relative torque ripple only where the mean torque is
 #: at least this share of the torque's RMS (-).
@@ -327,20 +336,31 @@ def _physical_memory():
         return None
 
 
-def _check_memory(n_cand, n_out, n_per):
+def _check_memory(n_cand, n_out, n_per, m_win=1):
     """Refuse a run whose arrays would not fit in memory, before any is made.
 
     The output record (``n_cand`` candidates x ``kernel.N_CH`` channels x ``n_out``
-    samples) and the per-period arrays (times, load, reference: ``n_per`` each), 8 B a
-    number, against :data:`MEMORY_SHARE` of the physical memory (4 GiB where the OS does
-    not report it). A long run at a fine output rate would otherwise fill a laptop's
-    memory and swap for minutes before numpy gives up.
+    samples), the per-period arrays (times, load, reference: ``n_per`` each) and the
+    kernel's PWM schedule of a period (six arrays of ``8 + m_win`` entries, ``m_win`` the
+    back-EMF freeze windows of a period, per candidate running at once), 8 B a number,
+    against :data:`MEMORY_SHARE` of the physical memory (4 GiB where the OS does not
+    report it). A long run at a fine output rate would otherwise fill a laptop's memory
+    and swap for minutes before numpy gives up.
     """
-    need = 8.0 * (n_cand * K.N_CH * n_out + 4 * n_per)
+    sched = 6.0 * (8 + m_win) * min(max(n_cand, 1), os.cpu_count() or 1)
+    need = 8.0 * (n_cand * K.N_CH * n_out + 4 * n_per + sched)
     phys = _physical_memory()
     limit = MEMORY_SHARE * phys if phys else 4.0 * 2**30
     if need > limit:
         gib = 2.0**30
+        if 8.0 * sched > 0.5 * need:
+            raise ParameterError(
+                f"the run would need {need / gib:.1f} GiB for the kernel's schedule of "
+                f"{m_win} back-EMF freeze windows per PWM period (the interval cap against "
+                f"the period); allowed is {limit / gib:.1f} GiB ({MEMORY_SHARE:g} of this "
+                "machine's memory): a larger interval cap (Ls/R, SimCfg.dt_max) or a lower "
+                "PWM frequency"
+            )
         raise ParameterError(
             f"the run would need {need / gib:.1f} GiB for its arrays ({n_cand} candidate(s) x "
             f"{K.N_CH} channels x {n_out} output samples, and {n_per} PWM periods); allowed "
@@ -442,6 +462,78 @@ def _check_angle(name, theta, motor, peak=False):
             f"{ANGLE_MAX / motor.p:.6g} rad, an electrical angle p |{name}| of at most "
             f"{ANGLE_MAX:g} rad (beyond it a double no longer resolves the angle)"
         )
+
+
+@functools.lru_cache(maxsize=32)
+def _intervals_per_period(motor, drive, cfg, scheme):
+    """``(windows, intervals)``: the back-EMF freeze windows of one PWM period (as the
+    kernel's ``m_win``) and about how many intervals a period takes (-), from the interval
+    cap ``cfg.step`` (``dt_max``, by default capped at Ls/R) against the period, plus the
+    PWM's sub-periods (Hall edges and diode turn-offs add a few more). Refuses a cap the
+    event resolution cannot keep."""
+    cap = cfg.step(scheme, motor)
+    T, tres = drive.T_pwm, cfg.t_res
+    if cap < 2.0 * tres:
+        if cfg.dt_max is None:
+            what = (
+                f"the electrical time constant Ls/R = {motor.tau_e:.3g} s caps the kernel's "
+                "intervals"
+            )
+            fix = (
+                f"allowed is Ls/R >= 2 t_res, here Ls >= {2.0 * tres * motor.R:.3g} H at R = "
+                f"{motor.R:g} ohm (or a smaller SimCfg.t_res)"
+            )
+        else:
+            what = f"SimCfg.dt_max = {cap:.3g} s caps the kernel's intervals"
+            fix = f"allowed is dt_max >= 2 t_res = {2.0 * tres:.3g} s"
+        who = f"MotorPars.Ls = {motor.Ls:g} H" if cfg.dt_max is None else "SimCfg.dt_max"
+        raise ParameterError(
+            f"{who}, SimCfg.t_res = {tres:g} s: {what} below twice the event resolution "
+            "t_res, which the kernel cannot keep to (six-step would stretch every interval "
+            f"to t_res, FOC skip them); {fix}"
+        )
+    m_win = max(1, math.ceil(T / cap - 1e-9))
+    if cfg.fidelity == "average":
+        per = m_win
+    elif scheme == "foc":
+        per = m_win + 6  # the 7 sub-periods of centre-aligned SVPWM, cut by the windows
+    else:
+        per = m_win + 1  # the on- and the off-time
+    return m_win, per
+
+
+def _check_intervals(counts, n_cand, n_per, motor, drive, cfg, scheme):
+    """Estimate the kernel intervals of a run before it starts, from ``counts`` of
+    :func:`_intervals_per_period`: refuse above :data:`INTERVALS_MAX`, warn (one
+    RuntimeWarning) above :data:`INTERVALS_WARN`."""
+    per = counts[1]
+    total = float(n_cand) * n_per * per
+    if total <= INTERVALS_WARN:
+        return
+    cap = cfg.step(scheme, motor)
+    what = (
+        f"about {total:.2g} kernel intervals ({n_cand} candidate(s) x {n_per} PWM periods x "
+        f"about {per} per period: intervals are capped at {cap:.3g} s"
+    )
+    if cfg.dt_max is None and cap < DT_MAX_DEFAULT[(scheme, cfg.fidelity)]:
+        what += f" by the electrical time constant Ls/R = {motor.tau_e:.3g} s)"
+        fix = "a larger Ls/R, a shorter duration or fewer candidates"
+    else:
+        what += f" against the PWM period {drive.T_pwm:g} s)"
+        fix = "a shorter duration, fewer candidates" + (
+            " or a larger SimCfg.dt_max" if cfg.dt_max is not None else ""
+        )
+    if total > INTERVALS_MAX:
+        raise ParameterError(
+            f"the run would take {what}; allowed are at most {INTERVALS_MAX:.0e} (hours of "
+            f"CPU time): {fix}"
+        )
+    warnings.warn(
+        f"bldc_course: the run will take {what}, a minute of CPU time or more; for a quicker "
+        f"run: {fix}",
+        RuntimeWarning,
+        stacklevel=3,
+    )
 
 
 @functools.lru_cache(maxsize=8)
@@ -735,7 +827,8 @@ def run_open_loop(
         On a value outside its range, naming it and what is allowed: ``omega0`` beyond
         :data:`OMEGA0_MAX` no-load speeds, a load beyond :data:`LOAD_MAX` stall torques,
         ``theta0`` beyond :data:`ANGLE_MAX` electrical radians, a ``dt_out`` below the
-        event resolution, or a run too large for memory.
+        event resolution, an interval cap (Ls/R) below twice it, or a run too large
+        (:data:`INTERVALS_MAX` kernel intervals, memory).
     """
     motor, drive, cfg, _ = _resolve(motor, drive, cfg, None, inverter, scheme)
     n_per = _check_duration(duration, drive)
@@ -773,7 +866,9 @@ def run_open_loop(
         omega0, theta0=theta0, t_stat=t_stat, dt_out=dt_out,
     )  # fmt: skip
     n_out = int(math.floor(dur / P[K.P_DTOUT] + 1e-9)) + 1
-    _check_memory(gains.shape[0], n_out, n_per)
+    counts = _intervals_per_period(motor, drive, cfg, scheme)  # (refuses a cap below t_res)
+    _check_memory(gains.shape[0], n_out, n_per, counts[0])
+    _check_intervals(counts, gains.shape[0], n_per, motor, drive, cfg, scheme)
     TL = _load_profile(load_torque, n_per, drive.T_pwm, motor, drive)
     cpar = np.zeros(ctl.N_CPAR)
     cpar[ctl.C_MODE] = ctl.MODE_OPEN
@@ -1148,7 +1243,9 @@ def simulate_speed(
     _check_dt_out(dt_out, cfg)
     T = drive.T_pwm
     n_out = int(math.floor(n_per * T / dt_out + 1e-9)) + 1
-    _check_memory(g.shape[0], n_out, n_per)
+    counts = _intervals_per_period(motor, drive, cfg, scheme)  # (refuses a cap below t_res)
+    _check_memory(g.shape[0], n_out, n_per, counts[0])
+    _check_intervals(counts, g.shape[0], n_per, motor, drive, cfg, scheme)
     tk = np.arange(n_per) * T
     if callable(speed_ref):
         try:
@@ -1249,7 +1346,7 @@ def simulate(
         On a value outside its range, naming it and what is allowed: a negative or
         non-finite gain, a load beyond :data:`LOAD_MAX` stall torques, a reference beyond
         :data:`ANGLE_MAX` electrical radians, a ``dt_out`` below the event resolution, a
-        record too short for f2, or a run too large for memory.
+        record too short for f2, or a run too large (:data:`INTERVALS_MAX`, memory).
     """
     motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
     if trajectory is None:
@@ -1279,7 +1376,9 @@ def simulate(
     T = drive.T_pwm
     dur = n_per * T
     n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
-    _check_memory(pos.shape[0], n_out, n_per)
+    counts = _intervals_per_period(motor, drive, cfg, scheme)  # (refuses a cap below t_res)
+    _check_memory(pos.shape[0], n_out, n_per, counts[0])
+    _check_intervals(counts, pos.shape[0], n_per, motor, drive, cfg, scheme)
     try:  # the check torque_distortion makes on the bins, before the cost of the run
         fc, fs = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut,
                                   1.0 / dt_out, n_out - 1)  # fmt: skip

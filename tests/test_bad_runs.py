@@ -12,6 +12,7 @@ import math
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ import pytest
 
 from bldc_course import objectives as obj
 from bldc_course.display import markdown_table
-from bldc_course.params import DrivePars, MotorPars, ParameterError
+from bldc_course.params import DrivePars, MotorPars, ParameterError, SimCfg
 from bldc_course.simulate import run_open_loop, simulate, simulate_speed
 from bldc_course.trajectory import Trajectory, time_optimal_motion
 
@@ -282,6 +283,66 @@ def test_markdown_table_escapes_pipes_in_titles_and_cells():
     assert lines[2] == r"| six-step | \|x\| = 1.3 |"
     for line in lines:  # every line has two cells: three unescaped pipes
         assert len(line.replace(r"\|", "")) - len(line.replace(r"\|", "").replace("|", "")) == 3
+
+
+# --- 6. runs too long for their electrical time constant ------------------------------------------
+def test_an_inductance_whose_time_constant_the_kernel_cannot_resolve_is_refused():
+    """Ls = 1 pH: Ls/R = 0.18 ps caps the intervals below the 1 ns event resolution;
+    six-step took 30 s for 10 ms (the kernel zeroed gigabytes of window schedule), FOC
+    silently computed nothing (every window below t_res was skipped: zero energies)."""
+    for scheme, kw in (("six-step", dict(duty=0.5)), ("foc", dict(v_dq=(0.0, 6.0)))):
+        for Ls in (1e-12, 1e-9):
+            with pytest.raises(ParameterError, match=r"Ls/R = .* s caps the kernel's intervals "
+                               r"below twice the event resolution.*allowed is Ls/R >= 2 t_res, "
+                               r"here Ls >= 1.12e-08 H"):  # fmt: skip
+                run_open_loop(scheme, duration=0.01, motor=MotorPars(Ls=Ls), **kw)
+    with pytest.raises(ParameterError, match=r"SimCfg.dt_max = 1e-09 s caps"):
+        run_open_loop(duty=0.5, duration=0.01, cfg=SimCfg(dt_max=1e-9))
+
+
+def test_the_interval_estimate_matches_the_kernel():
+    """The estimate per PWM period against the kernel's count: a 3.6 ns time constant
+    (14 000 intervals a period) and the default motor (about 2 and 5)."""
+    fast = MotorPars(Ls=2e-8)
+    r = run_open_loop(duty=0.5, duration=0.002, motor=fast, dt_out=1e-4)
+    est = S._intervals_per_period(fast, D, SimCfg(), "six-step")[1]
+    assert r.stats["n_intervals"] / 40 == pytest.approx(est, rel=0.05)
+    for scheme in ("six-step", "foc"):
+        res = simulate(scheme, duration=0.3)
+        est = S._intervals_per_period(M, D, SimCfg(), scheme)[1]
+        assert 0.5 * est <= res.stats["n_intervals"] / 6000 <= 1.5 * est
+
+
+def test_a_huge_run_is_refused_and_a_long_one_warns_in_one_line(monkeypatch):
+    big = (r"about 2.8e\+11 kernel intervals .* by the electrical time constant Ls/R = "
+           r"3.57e-09 s.*allowed are at most 1e\+10")  # fmt: skip
+    with pytest.raises(ParameterError, match=big):
+        run_open_loop(duty=0.5, duration=1000.0, motor=MotorPars(Ls=2e-8), dt_out=1.0)
+    monkeypatch.setattr(S, "INTERVALS_WARN", 1e5)  # 5.6e5 for this run
+    with pytest.warns(RuntimeWarning, match=r"about 5.6e\+05 kernel intervals") as rec:
+        run_open_loop(duty=0.5, duration=0.002, motor=MotorPars(Ls=2e-8), dt_out=1e-4)
+    assert len(rec) == 1 and "\n" not in str(rec[0].message)
+
+
+def test_normal_runs_do_not_warn():
+    """The default motor, a 40-candidate batch and the lectures' motor variants."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        simulate("foc", np.tile([300.0, 1000.0, 0.0], (40, 1)), duration=0.3)
+        for motor in (MotorPars(ke=M.ke / 2), M.scaled(R=1.5, Ls=0.5, J=3.0),
+                      MotorPars(emf_shape="sinusoidal")):  # fmt: skip
+            run_open_loop(duty=0.6, duration=0.05, motor=motor)
+    est = S._intervals_per_period(M, D, SimCfg(), "foc")[1] * 50 * 12000
+    assert est < 0.1 * S.INTERVALS_WARN  # a population of 50 on the 0.6 s trajectory
+
+
+def test_a_schedule_too_large_for_memory_is_refused(monkeypatch):
+    """With a finer event resolution the 1 pH motor's cap is allowed, and the kernel
+    would need 2.8e8 back-EMF windows per PWM period: refused on the memory it needs."""
+    monkeypatch.setattr(S, "_physical_memory", lambda: 2**30)
+    with pytest.raises(ParameterError, match=r"kernel's schedule of 280000000 back-EMF"):
+        run_open_loop(duty=0.5, duration=0.01, motor=MotorPars(Ls=1e-12),
+                      cfg=SimCfg(t_res=1e-14))  # fmt: skip
 
 
 # --- other bad inputs ----------------------------------------------------------------------------
