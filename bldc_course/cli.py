@@ -171,7 +171,7 @@ def _print_human(d):
         else:
             shown = v if isinstance(v, bool) or v is None else f"{v:.6g}"
             note = _NOTES.get(k, "")
-            if k == "torque_ripple" and v is None:
+            if k == "torque_ripple" and v is None and d.get("torque_mean") is not None:
                 note = "(|torque_mean| below a tenth of the torque's RMS: see torque_ac_rms)"
             print(f"{k:<17s}{shown} {_UNITS.get(k, '')}  {note}".rstrip())
 

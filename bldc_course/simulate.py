@@ -1203,9 +1203,9 @@ def simulate_speed(
         ``"six-step"`` or ``"foc"``.
     speed_gains : array_like, optional
         ``[kp, ki]`` or an ``(n, 2)`` array, one candidate per row (six-step: duty s/rad,
-        duty/rad; FOC: A s/rad, A/rad).  Default :func:`default_gains`.
+        duty/rad; FOC: A s/rad, A/rad), finite and >= 0.  Default :func:`default_gains`.
     current_gains : array_like, optional
-        FOC current PI ``[kp (V/A), ki (V/(A s))]``.
+        FOC current PI ``[kp (V/A), ki (V/(A s))]``, finite and >= 0.
     speed_ref : float or callable
         A speed step of this size (rad/s) at ``t_step`` (s), or a function of time.
     t_step, duration : float
@@ -1303,9 +1303,9 @@ def simulate(
         ``"six-step"`` or ``"foc"``.
     position_gains : array_like, optional
         ``[kp, ki, kd]`` (1/s, 1/s^2, -) or an ``(n, 3)`` array, one candidate per row,
-        simulated in one kernel call.  Default :func:`default_gains`.
+        simulated in one kernel call; finite and >= 0.  Default :func:`default_gains`.
     speed_gains, current_gains : array_like, optional
-        ``[kp, ki]`` shared by the batch; default :func:`default_gains`.
+        ``[kp, ki]`` shared by the batch, finite and >= 0; default :func:`default_gains`.
     trajectory : Trajectory, optional
         Position reference and load steps; default the seeded random trajectory.
     seed : int
