@@ -16,12 +16,13 @@ import functools
 import json
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .checks import SCHEMES, check_scheme
-from .params import DrivePars, MotorPars
+from .params import DrivePars, MotorPars, ParameterError
 
 __all__ = [
     "DEFAULTS_FILE",
@@ -90,7 +91,24 @@ def default_gains(scheme: str = "six-step", motor=None, drive=None) -> dict:
         ``Tf`` (s), ``source`` (str): a new dict on every call.
     """
     check_scheme(scheme)
-    items = _defaults(scheme, motor or MotorPars(), drive or DrivePars())
+    motor = motor or MotorPars()
+    drive = drive or DrivePars()
+    try:  # the warnings of a design that fails are its error's, not news of their own
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            items = _defaults(scheme, motor, drive)
+    except (ValueError, ArithmeticError) as err:
+        if isinstance(err, ParameterError):
+            raise
+        msg = " ".join(str(err).split())
+        raise ParameterError(
+            f"no default gains for this motor and drive (Vdc = {drive.Vdc:g} V, R = "
+            f"{motor.R:g} ohm, Ls = {motor.Ls:g} H, ke = {motor.ke:g} V s/rad, J = "
+            f"{motor.J:g} kg m^2): the linear design of the speed and current PI fails "
+            f"({msg}); it needs a motor and drive of physical size (see bldc_course.design)"
+        ) from None
+    for w in caught:  # a design that succeeds passes its warnings on
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in items}
 
 

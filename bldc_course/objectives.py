@@ -41,6 +41,9 @@ __all__ = [
     "low_band_top",
     "safe_objectives",
     "ripple_ratio",
+    "hold_error",
+    "hold_rows",
+    "SETTLE_TOL",
 ]
 
 #: Default cutoff of :func:`torque_distortion` between demanded torque and ripple (Hz).
@@ -66,8 +69,22 @@ PENALTY_IAE = 1.0e6
 #: Penalty for f2 (and cap of :func:`torque_distortion`, :func:`ripple_ratio`) (-).
 PENALTY_THD = 1.0e6
 
+#: Settling tolerance of a closed-loop run (rad): the loop has settled when the position
+#: error stays within it over the second half of the final hold (:func:`hold_error`).
+#: 0.05 rad (2.9 degrees) is 1.6 % of the default trajectory's largest move (pi rad), in
+#: the 2 % band :func:`move_metrics` settles to, and 30 to 50 times the final errors of
+#: the tuned fronts (about 1 mrad); a limit cycle or a loop that runs away leaves it by
+#: far (the gains 1e12 1/s, 1e12 1/s^2, 1e12 chatter 1.1 rad off the target).
+SETTLE_TOL = 0.05
+
 # An energy below this fraction of the record's total energy is rounding noise (-).
 _REL_ENERGY_FLOOR = 1e-24
+# Relative rounding allowed between a mean of squares and the square of a mean (-), taken
+# of the larger of the two but never of less than the smallest normal double (N^2 m^2):
+# below it a double has no relative precision left (a square of 2e-162 N m rounds to 0 or
+# to the denormal 5e-324), so any difference there is rounding.
+_SQ_REL_TOL = 1e-9
+_SQ_FLOOR = 2.2250738585072014e-308
 # Tolerance (samples) for "a whole number of periods spans a whole number of samples".
 _SAMPLE_TOL = 1e-6
 
@@ -392,8 +409,9 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
         :data:`F_CUT_DEFAULT`.
     torque_sq : array_like, shape of ``torque``, optional
         Bin means of torque^2 (N^2 m^2). Must not fall below ``torque**2`` by more than
-        rounding (mean of squares >= square of mean). Given, f2 measures the continuous
-        torque (see above); omitted, the series as sampled.
+        rounding (mean of squares >= square of mean; 1e-9 of the larger, and values
+        below the smallest normal double, 2.2e-308 N^2 m^2, count as equal). Given, f2
+        measures the continuous torque (see above); omitted, the series as sampled.
 
     Returns
     -------
@@ -417,12 +435,14 @@ def torque_distortion(torque, fs, f_cut=F_CUT_DEFAULT, torque_sq=None):
                 f"torque_sq has shape {sq.shape}: must equal the shape of torque {x.shape}"
             )
         with np.errstate(invalid="ignore", over="ignore"):
-            bad = sq - x * x < -1e-9 * np.maximum(np.abs(sq), x * x)
+            scale = np.maximum(np.maximum(np.abs(sq), x * x), _SQ_FLOOR)
+            bad = sq - x * x < -_SQ_REL_TOL * scale
         if np.any(bad):
             i = np.unravel_index(int(np.argmax(bad)), bad.shape)
             raise ValueError(
-                f"torque_sq{list(i)} = {sq[i]!r} < torque{list(i)}**2 = {x[i] ** 2!r}: a bin "
-                "mean of torque^2 cannot be below the square of the bin mean"
+                f"torque_sq{[int(v) for v in i]} = {float(sq[i])!r} < torque{[int(v) for v in i]}"
+                f"**2 = {float(x[i]) ** 2!r}: a bin mean of torque^2 cannot be below the square "
+                "of the bin mean by more than rounding (1e-9 of the larger)"
             )
         sq = np.atleast_2d(sq)
     out = f2_rows(np.atleast_2d(x), sq, fs, low_band_top(f_cut, fs, n))
@@ -571,7 +591,8 @@ def ripple_ratio(torque_mean, torque_sq_mean):
     ------
     ValueError
         If an input is not finite or the mean of squares is below the squared mean by
-        more than rounding (1e-9 relative).
+        more than rounding (1e-9 relative, of at least the smallest normal double
+        2.2e-308 N^2 m^2: values that small have no relative precision).
     """
     m = np.asarray(torque_mean, dtype=float)
     ms = np.asarray(torque_sq_mean, dtype=float)
@@ -580,7 +601,7 @@ def ripple_ratio(torque_mean, torque_sq_mean):
             raise ValueError(f"{name} contains NaN or inf: must be finite")
     m, ms = np.broadcast_arrays(m, ms)
     var = ms - m * m
-    bad = var < -1e-9 * np.maximum(np.abs(ms), m * m)
+    bad = var < -_SQ_REL_TOL * np.maximum(np.maximum(np.abs(ms), m * m), _SQ_FLOOR)
     if np.any(bad):
         i = np.unravel_index(int(np.argmax(bad)), bad.shape)
         raise ValueError(
@@ -593,6 +614,94 @@ def ripple_ratio(torque_mean, torque_sq_mean):
     if out.ndim == 0:
         return float(out)
     return out
+
+
+def hold_error(reference, measured):
+    """Largest position error over the second half of the final hold (rad).
+
+    The final hold is the trailing stretch of samples in which the reference keeps its
+    last value (after the last move of a move-and-hold trajectory); its second half, at
+    least the last sample, is where a loop that settles has settled. A reference that
+    moves up to its last sample leaves only that sample: the result is then the final
+    error. Compared with :data:`SETTLE_TOL` it tells a settled loop from a limit cycle,
+    an unstable loop or one too slow for the hold.
+
+    Parameters
+    ----------
+    reference : array_like, shape (n,) or (k, n)
+        Position reference at the samples (rad), finite; a 1-D reference is shared by
+        all rows of a 2-D ``measured``.
+    measured : array_like, shape (n,) or (k, n)
+        Measured position (rad), one row per candidate; a non-finite sample in the window
+        makes that row's result NaN.
+
+    Returns
+    -------
+    error : float or numpy.ndarray, shape (k,)
+        ``max |reference - measured|`` over the window (rad).
+    start : int or numpy.ndarray, shape (k,)
+        Index of the window's first sample (-).
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match, a row is empty, or ``reference`` is not finite.
+    """
+    m = _signal("measured", measured, finite=False)
+    r = _signal("reference", reference, n=m.shape[-1])
+    if m.shape[-1] < 1:
+        raise ValueError("measured has no samples: need at least one")
+    if r.ndim == 2 and m.ndim == 2 and r.shape[0] != m.shape[0]:
+        raise ValueError(
+            f"reference has {r.shape[0]} rows and measured {m.shape[0]}: must be equal "
+            "(or give a 1-D reference shared by all rows)"
+        )
+    err, start = hold_rows(np.atleast_2d(r), np.atleast_2d(m))
+    if r.ndim == 1 and m.ndim == 1:
+        return float(err[0]), int(start[0])
+    return err, start
+
+
+@jit
+def hold_rows(r, m):
+    """:func:`hold_error` per row, without its checks (the simulation calls it on its own
+    samples).
+
+    Parameters
+    ----------
+    r : numpy.ndarray, shape (1, n) or (k, n)
+        Position reference (rad), one row shared or one per row of ``m``.
+    m : numpy.ndarray, shape (k, n)
+        Measured position (rad).
+
+    Returns
+    -------
+    tuple of numpy.ndarray, shape (k,)
+        The error (rad) and the window's first index (-).
+    """
+    k = max(r.shape[0], m.shape[0])
+    n = m.shape[1]
+    err = np.empty(k)
+    start = np.empty(k, dtype=np.int64)
+    for j in range(k):
+        jr = j if r.shape[0] > 1 else 0
+        jm = j if m.shape[0] > 1 else 0
+        last = r[jr, n - 1]
+        i0 = n - 1
+        while i0 > 0 and r[jr, i0 - 1] == last:
+            i0 -= 1
+        s = i0 + (n - i0) // 2  # the second half of the hold, its last sample at least
+        e = 0.0
+        for i in range(s, n):
+            d = abs(r[jr, i] - m[jm, i])
+            if d != d:  # a NaN stays NaN
+                e = d
+                break
+            if d > e:
+                e = d
+        err[j] = e
+        start[j] = s
+    return err, start
 
 
 def move_metrics(t, theta, trajectory, tol=0.02):
