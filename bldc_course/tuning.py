@@ -370,75 +370,56 @@ class TuningRun:
 def make_evaluator(scheme="six-step", **simulate_kwargs):
     """Evaluator on the closed-loop simulator: one batched simulation per population.
 
-    The returned function calls (imported on first use, so this module does not depend on
-    the simulator being importable)::
+    It holds one prepared run, built and checked here::
 
-        res = bldc_course.simulate.simulate(scheme, position_gains=X, **simulate_kwargs)
+        run = bldc_course.simulate.ClosedLoop(scheme, **simulate_kwargs)
 
-    with every row of ``X`` one candidate, and returns ``res.objectives["iae"]``,
-    ``res.objectives["thd"]`` and ``res.objectives["failed"]`` as arrays of shape (n,).
+    and each call simulates the rows of ``X`` on it, one candidate each, returning
+    ``objectives["iae"]``, ``["thd"]`` and ``["failed"]`` as arrays of shape (n,): the
+    setting (trajectory, speed PI, kernel parameters) is made once per tuning run, not once
+    per generation.
 
     Parameters
     ----------
     scheme : str
         ``"six-step"`` (trapezoidal) or ``"foc"``.
     **simulate_kwargs
-        Passed on to ``simulate`` unchanged (motor, drive, trajectory, duration, ...).
+        Passed on to :class:`~bldc_course.simulate.ClosedLoop` unchanged (motor, drive,
+        trajectory, duration, ...).
 
     Returns
     -------
     callable
         ``evaluate(X) -> (f1 (rad s), f2 (-), failed (bool))``, with attributes
-        ``scheme``, ``simulate_kwargs``, ``description`` (recorded in the run settings)
-        and ``check_batch(n)``, which raises the
-        :class:`~bldc_course.params.ParameterError` ``simulate`` would raise for a batch
-        of ``n`` candidates too large for memory, without simulating (:func:`tune` calls
-        it before the first generation).
+        ``scheme``, ``simulate_kwargs``, ``description`` (recorded in the run settings),
+        ``run`` (the prepared :class:`~bldc_course.simulate.ClosedLoop`) and
+        ``check_batch(n)``, which raises the :class:`~bldc_course.params.ParameterError`
+        a batch of ``n`` candidates too large for memory would raise, without
+        simulating (:func:`tune` calls it before the first generation).
+
+    Raises
+    ------
+    ParameterError
+        On settings the simulator refuses, naming what is wrong (before any tuning).
     """
     if scheme not in ("six-step", "foc"):
         raise ValueError(f"scheme = {scheme!r}: allowed is 'six-step' or 'foc'")
+    from .simulate import ClosedLoop
+
     kwargs = dict(simulate_kwargs)
+    run = ClosedLoop(scheme, **kwargs)
 
     def evaluate(X):
-        from bldc_course.simulate import simulate
-
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        res = simulate(scheme, position_gains=X, **kwargs)
-        obj = res.objectives
-        if callable(obj):
-            obj = obj()
-        f1 = np.asarray(obj["iae"], dtype=float).reshape(-1)
-        f2 = np.asarray(obj["thd"], dtype=float).reshape(-1)
-        failed = np.asarray(obj["failed"], dtype=bool).reshape(-1)
+        o = run.run(np.atleast_2d(np.asarray(X, dtype=float))).objectives
+        f1 = np.asarray(o["iae"], dtype=float).reshape(-1)
+        f2 = np.asarray(o["thd"], dtype=float).reshape(-1)
+        failed = np.asarray(o["failed"], dtype=bool).reshape(-1)
         return f1, f2, failed
-
-    sizes = []
-
-    def check_batch(n):
-        import importlib
-
-        S = importlib.import_module("bldc_course.simulate")  # the module, not the function
-        if not sizes:  # (n_out, n_per) of one simulation, as simulate computes them
-            try:
-                drive = kwargs.get("drive") or S.DrivePars()
-                dt_out = float(kwargs.get("dt_out", _default_arg(S.simulate, "dt_out")))
-                duration = kwargs.get("duration")
-                if duration is None:
-                    traj = kwargs.get("trajectory")
-                    if traj is None:
-                        traj = S.default_trajectory(seed=kwargs.get("seed", 0))
-                    duration = traj.duration
-                n_per = S._check_duration(duration, drive)
-                n_out = int(math.floor(n_per * drive.T_pwm / dt_out + 1e-9)) + 1
-            except (TypeError, ValueError, AttributeError, KeyError, ArithmeticError):
-                return  # bad settings: simulate refuses them on its first call, in its words
-            sizes.append((n_out, n_per))
-        n_out, n_per = sizes[0]
-        S._check_memory(int(n), n_out, n_per)
 
     evaluate.scheme = scheme
     evaluate.simulate_kwargs = kwargs
-    evaluate.check_batch = check_batch
+    evaluate.run = run
+    evaluate.check_batch = run.check_batch
     shown = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
     evaluate.description = f"bldc_course.simulate.simulate({scheme!r}, position_gains=X" + (
         f", {shown})" if shown else ")"
@@ -466,12 +447,6 @@ def utc_now():
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
-def _default_arg(fn, name):
-    import inspect
-
-    return inspect.signature(fn).parameters[name].default
-
-
 #: Memory of pymoo's NSGA2 per generation, bytes per ``pop_size**2``: its duplicate check
 #: holds a distance matrix of the offspring against themselves and the population
 #: (float64) and the indices of its upper triangle; measured 18 B on pymoo 0.6.2
@@ -484,20 +459,16 @@ _PYMOO_BYTES_PER_POP = 8192.0
 def check_population_memory(pop_size, evaluator):
     """Refuse a population too large for memory before anything is allocated.
 
-    The limit is the simulator's (:data:`bldc_course.simulate.MEMORY_SHARE` of the
+    The limit is the simulator's (:data:`bldc_course.guards.MEMORY_SHARE` of the
     physical memory): NSGA-II's own arrays grow as ``pop_size**2``, and an evaluator with
     a ``check_batch(n)`` method (:func:`make_evaluator`'s) is asked whether it can
     simulate ``pop_size`` candidates in one batch. The message gives the largest
     population that passes both.
     """
-    import importlib
+    from . import guards
 
-    try:  # the simulator's limit (a stand-in simulator, as in the tests, may lack it)
-        S = importlib.import_module("bldc_course.simulate")
-        share, phys = S.MEMORY_SHARE, S._physical_memory()
-    except (ImportError, AttributeError):
-        share, phys = 0.5, None
-    limit = share * phys if phys else 4.0 * 2**30  # simulate's fallback too
+    share, phys = guards.MEMORY_SHARE, guards.physical_memory()
+    limit = share * phys if phys else 4.0 * 2**30  # the simulator's fallback too
     check_batch = getattr(evaluator, "check_batch", None)
 
     def reason(n):
@@ -511,7 +482,9 @@ def check_population_memory(pop_size, evaluator):
             )
         if callable(check_batch):
             try:
-                check_batch(n)
+                with warnings.catch_warnings():  # a probe: the run itself warns, once
+                    warnings.simplefilter("ignore")
+                    check_batch(n)
             except ParameterError as err:
                 return f"each generation simulates the population in one batch, and {err}"
         return None
@@ -574,7 +547,7 @@ def tune(
     duplicate check grows as ``pop_size**2`` (about 24 B each), and an evaluator with a
     ``check_batch(n)`` method (:func:`make_evaluator`'s) is asked whether one batch of
     ``pop_size`` simulations fits; the limit is the simulator's
-    (:data:`bldc_course.simulate.MEMORY_SHARE` of the physical memory) and the message
+    (:data:`bldc_course.guards.MEMORY_SHARE` of the physical memory) and the message
     names the largest population that fits.
 
     Parameters

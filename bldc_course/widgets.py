@@ -189,10 +189,12 @@ class PositionPIDPanel:
             (rad), ``failed`` (bool).
         """
         from . import plots
-        from .simulate import simulate
+        from .simulate import ClosedLoop
 
+        if getattr(self, "_run", None) is None:  # the panel's setting, prepared once
+            self._run = ClosedLoop(self.scheme, **self.simulate_kwargs)
         g = self.gains
-        self.result = simulate(self.scheme, g, **self.simulate_kwargs)
+        self.result = self._run.run(g)
         obj = {
             k: (bool(v) if k == "failed" else float(v)) for k, v in self.result.objectives.items()
         }

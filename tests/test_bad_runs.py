@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bldc_course import guards as G  # noqa: E402
 from bldc_course import objectives as obj
+from bldc_course import result as R  # noqa: E402
 from bldc_course.display import markdown_table
 from bldc_course.params import DrivePars, MotorPars, ParameterError, SimCfg
 from bldc_course.simulate import run_open_loop, simulate, simulate_speed
@@ -143,10 +145,10 @@ def test_a_broken_energy_balance_fails_the_run_with_the_reason(monkeypatch):
     """The brief's case: 1e4 rad/s (78 no-load speeds) leaves a residual of 3 J in an
     energy turnover of 24 J. Let through the range check, the run is flagged failed,
     the reason naming the balance and the range where the numerics hold."""
-    monkeypatch.setattr(S, "OMEGA0_MAX", 100.0)
+    monkeypatch.setattr(G, "OMEGA0_MAX", 100.0)
     r = run_open_loop(duty=0.5, duration=0.05, omega0=1e4)
     assert not r.stats["diverged"] and r.stats["failed"]
-    assert r.stats["energy_error"] > 2 * S.ENERGY_TOL
+    assert r.stats["energy_error"] > 2 * R.ENERGY_TOL
     s = r.summary()
     assert s["failed"] and s["reason"].startswith("the numerics do not hold: the energy balance")
     assert "holds for speeds up to about 100 x the no-load speed (12766 rad/s)" in s["reason"]
@@ -162,7 +164,7 @@ def test_valid_runs_close_the_energy_balance_far_inside_the_tolerance():
         simulate("foc", duration=0.3),
     ]
     for r in runs:
-        assert r.stats["energy_error"] < 0.1 * S.ENERGY_TOL and not r.stats["failed"]
+        assert r.stats["energy_error"] < 0.1 * R.ENERGY_TOL and not r.stats["failed"]
 
 
 @pytest.mark.parametrize(
@@ -305,11 +307,11 @@ def test_the_interval_estimate_matches_the_kernel():
     (14 000 intervals a period) and the default motor (about 2 and 5)."""
     fast = MotorPars(Ls=2e-8)
     r = run_open_loop(duty=0.5, duration=0.002, motor=fast, dt_out=1e-4)
-    est = S._intervals_per_period(fast, D, SimCfg(), "six-step")[1]
+    est = G.intervals_per_period(fast, D, SimCfg(), "six-step")[1]
     assert r.stats["n_intervals"] / 40 == pytest.approx(est, rel=0.05)
     for scheme in ("six-step", "foc"):
         res = simulate(scheme, duration=0.3)
-        est = S._intervals_per_period(M, D, SimCfg(), scheme)[1]
+        est = G.intervals_per_period(M, D, SimCfg(), scheme)[1]
         assert 0.5 * est <= res.stats["n_intervals"] / 6000 <= 1.5 * est
 
 
@@ -318,7 +320,7 @@ def test_a_huge_run_is_refused_and_a_long_one_warns_in_one_line(monkeypatch):
            r"3.57e-09 s.*allowed are at most 1e\+10")  # fmt: skip
     with pytest.raises(ParameterError, match=big):
         run_open_loop(duty=0.5, duration=1000.0, motor=MotorPars(Ls=2e-8), dt_out=1.0)
-    monkeypatch.setattr(S, "INTERVALS_WARN", 1e5)  # 5.6e5 for this run
+    monkeypatch.setattr(G, "INTERVALS_WARN", 1e5)  # 5.6e5 for this run
     with pytest.warns(RuntimeWarning, match=r"about 5.6e\+05 kernel intervals") as rec:
         run_open_loop(duty=0.5, duration=0.002, motor=MotorPars(Ls=2e-8), dt_out=1e-4)
     assert len(rec) == 1 and "\n" not in str(rec[0].message)
@@ -332,14 +334,14 @@ def test_normal_runs_do_not_warn():
         for motor in (MotorPars(ke=M.ke / 2), M.scaled(R=1.5, Ls=0.5, J=3.0),
                       MotorPars(emf_shape="sinusoidal")):  # fmt: skip
             run_open_loop(duty=0.6, duration=0.05, motor=motor)
-    est = S._intervals_per_period(M, D, SimCfg(), "foc")[1] * 50 * 12000
-    assert est < 0.1 * S.INTERVALS_WARN  # a population of 50 on the 0.6 s trajectory
+    est = G.intervals_per_period(M, D, SimCfg(), "foc")[1] * 50 * 12000
+    assert est < 0.1 * G.INTERVALS_WARN  # a population of 50 on the 0.6 s trajectory
 
 
 def test_a_schedule_too_large_for_memory_is_refused(monkeypatch):
     """With a finer event resolution the 1 pH motor's cap is allowed, and the kernel
     would need 2.8e8 back-EMF windows per PWM period: refused on the memory it needs."""
-    monkeypatch.setattr(S, "_physical_memory", lambda: 2**30)
+    monkeypatch.setattr(G, "physical_memory", lambda: 2**30)
     with pytest.raises(ParameterError, match=r"kernel's schedule of 280000000 back-EMF"):
         run_open_loop(duty=0.5, duration=0.01, motor=MotorPars(Ls=1e-12),
                       cfg=SimCfg(t_res=1e-14))  # fmt: skip

@@ -217,18 +217,16 @@ def test_same_seed_same_objectives_to_the_bit():
     assert not np.array_equal(a["iae"], c["iae"])
 
 
-def test_sampled_trajectory_cache_keeps_the_samples():
-    """simulate keeps the sampled trajectory for the next call (tuning repeats it): a
-    constant load added on one call must not leak into the cached samples, and an equal
-    trajectory built anew gives the same run."""
-    from bldc_course.simulate import _sampled_cached, default_trajectory
+def test_one_call_leaks_nothing_into_the_next():
+    """A constant load added on one call does not reach the next, and an equal trajectory
+    built anew gives the same run (nothing a call makes is kept for another)."""
+    from bldc_course.simulate import default_trajectory
 
     tr = default_trajectory(seed=2, duration=0.3)
     g = [300.0, 1000.0, 0.0]
     plain = simulate("six-step", position_gains=g, trajectory=tr)
     loaded = simulate("six-step", position_gains=g, trajectory=tr, load_torque=0.01)
     again = simulate("six-step", position_gains=g, trajectory=default_trajectory(2, 0.3))
-    _sampled_cached.cache_clear()
     fresh = simulate("six-step", position_gains=g, trajectory=tr)
     assert loaded.objectives["iae"] != plain.objectives["iae"]
     for r in (again, fresh):

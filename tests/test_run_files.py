@@ -138,11 +138,11 @@ def machine(monkeypatch):
     """``machine(bytes)`` makes the machine report that much memory (half is allowed)."""
     import importlib
 
-    S = importlib.import_module("bldc_course.simulate")  # the module, not the function
+    G = importlib.import_module("bldc_course.guards")
 
     def set_memory(n_bytes):
-        monkeypatch.setattr(S, "_physical_memory", lambda: n_bytes)
-        return S
+        monkeypatch.setattr(G, "physical_memory", lambda: n_bytes)
+        return importlib.import_module("bldc_course.simulate")  # the module, not the function
 
     return set_memory
 

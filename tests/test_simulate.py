@@ -359,10 +359,11 @@ def test_a_run_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
     machine is made to report 64 MiB, of which 32 MiB are allowed: a 3 s closed-loop run
     of one candidate, 6 MiB, passes, ten candidates or a 20 s run do not)."""
     import bldc_course.cli as cli
+    from bldc_course import guards
 
     S = sys.modules["bldc_course.simulate"]  # (the package's ``simulate`` is the function)
-    monkeypatch.setattr(S, "_physical_memory", lambda: 64 * 2**20)
-    S._check_memory(1, 30_001, 60_000)  # one candidate for 3 s
+    monkeypatch.setattr(guards, "physical_memory", lambda: 64 * 2**20)
+    guards.check_memory(1, 30_001, 60_000)  # one candidate for 3 s
     for call in (
         lambda: S.run_open_loop("six-step", duty=0.5, duration=20.0, dt_out=1e-4),
         lambda: S.simulate("six-step", duration=20.0),
@@ -472,3 +473,26 @@ def test_kept_settings_follow_the_arguments():
     assert len(set(first)) == len(first)  # every change of argument changes the result
     again = [simulate("six-step", duration=0.2, **kw).objectives["iae"] for kw in calls[::-1]]
     assert again[::-1] == first
+
+
+def test_a_prepared_run_equals_simulate_to_the_bit():
+    """ClosedLoop(...).run(gains), called several times and for a batch, is simulate(...)
+    to the bit; so are OpenLoop and SpeedLoop against their one-call forms."""
+    from bldc_course.simulate import ClosedLoop, OpenLoop, SpeedLoop, simulate, simulate_speed
+
+    gains = np.array([[300.0, 1000.0, 0.0], [900.0, 2500.0, 0.1]])
+    for scheme in ("six-step", "foc"):
+        run = ClosedLoop(scheme, duration=0.2, load_torque=0.003)
+        for g in (gains[0], gains, gains[1]):
+            a, b = run.run(g), simulate(scheme, g, duration=0.2, load_torque=0.003)
+            for k in ("iae", "thd", "final_error", "hold_error"):
+                np.testing.assert_array_equal(a.objectives[k], b.objectives[k])
+            np.testing.assert_array_equal(a.torque_mean, b.torque_mean)
+            assert a.settings == b.settings
+    o = OpenLoop(duration=0.02, load_torque=0.01)
+    np.testing.assert_array_equal(o.run(duty=0.4).omega, run_open_loop(duty=0.4, duration=0.02,
+                                  load_torque=0.01).omega)  # fmt: skip
+    s = SpeedLoop("foc", duration=0.02)
+    np.testing.assert_array_equal(
+        s.run([0.02, 8.0]).omega, simulate_speed("foc", [0.02, 8.0], duration=0.02).omega
+    )

@@ -531,26 +531,32 @@ def test_progress_bar_and_callback(capsys):
 
 
 # --- the simulator adapter -----------------------------------------------------------------
-def test_make_evaluator_calls_simulate_once_per_population(monkeypatch):
-    calls = []
+def test_make_evaluator_prepares_once_and_simulates_once_per_population(monkeypatch):
+    made, calls = [], []
 
-    def simulate(scheme, *, position_gains, **kwargs):
-        gains = position_gains
-        calls.append((scheme, gains.shape, kwargs))
-        f1, f2, _ = zdt1(gains)
-        objectives = {"iae": f1, "thd": f2, "failed": unit(gains)[:, 0] > 0.9}
-        return types.SimpleNamespace(objectives=objectives)
+    class ClosedLoop:
+        def __init__(self, scheme, **kwargs):
+            made.append((scheme, kwargs))
+
+        def run(self, gains):
+            calls.append(gains.shape)
+            f1, f2, _ = zdt1(gains)
+            objectives = {"iae": f1, "thd": f2, "failed": unit(gains)[:, 0] > 0.9}
+            return types.SimpleNamespace(objectives=objectives)
+
+        def check_batch(self, n):
+            pass
 
     fake = types.ModuleType("bldc_course.simulate")
-    fake.simulate = simulate
+    fake.ClosedLoop = ClosedLoop
     monkeypatch.setitem(sys.modules, "bldc_course.simulate", fake)
     ev = make_evaluator("foc", duration=0.5)
     X = XL + (XU - XL) * np.random.default_rng(0).random((7, 3))
     f1, f2, failed = ev(X)
-    assert calls == [("foc", (7, 3), {"duration": 0.5})]
+    assert made == [("foc", {"duration": 0.5})] and calls == [(7, 3)]
     assert f1.shape == f2.shape == failed.shape == (7,) and failed.dtype == bool
     r = tune(ev, BOUNDS, n_gen=3, progress=False)
-    assert len(calls) == 1 + 3
+    assert len(calls) == 1 + 3 and len(made) == 1  # one prepared run for the whole tuning
     assert "'foc'" in r.settings["evaluator"] and "duration=0.5" in r.settings["evaluator"]
     with pytest.raises(ValueError, match="scheme"):
         make_evaluator("sine")
