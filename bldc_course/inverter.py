@@ -8,7 +8,7 @@ motor) through the lower diode, terminal at 0; a negative one through the upper 
 terminal at ``Vdc`` -- until it reaches zero.  With zero current the terminal floats at
 ``e_x + v_n`` until that leaves ``[0, Vdc]``, when a diode clamps it and current starts.
 
-Two modulations (DESIGN.md section 2):
+Two modulations:
 
 * six-step (trapezoidal): the Hall sector picks the high and the low phase (tables
   ``HIGH``, ``LOW``), the third floats; H-PWM/L-ON: the high side is chopped at duty ``|d|``

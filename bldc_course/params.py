@@ -2,7 +2,7 @@
 
 Physical parameters (``MotorPars``, ``DrivePars``) are kept apart from the settings of a
 simulation (``SimCfg``), as motulator keeps ``...Pars`` apart from ``...Cfg``.  The
-defaults are the paper's Table I with the fixes of DESIGN.md section 1:
+defaults are the paper's Table I with these fixes:
 
 * "7 poles" is read as 7 pole PAIRS (the motor is a 12N14P outrunner: 14 magnets);
   ``P/2 = 3.5`` is not physical.
@@ -315,7 +315,7 @@ class SimCfg:
 
 
 def paper_motor() -> MotorPars:
-    """The paper's Table I motor with DESIGN.md's fixes (7 pole pairs, Ls = L, kt = ke)."""
+    """The paper's Table I motor with the course's fixes (7 pole pairs, Ls = L, kt = ke)."""
     return MotorPars()
 
 

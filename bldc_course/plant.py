@@ -1,4 +1,4 @@
-"""The BLDC motor: phase model of DESIGN.md section 1, solved in closed form between events.
+"""The BLDC motor: phase model without neutral, solved in closed form between events.
 
 Model (SI units, star connection without neutral wire)::
 

@@ -2,7 +2,7 @@
 
 States ``x = [i_a, i_b, i_c, omega, theta_e]`` (A, A, A, rad/s, rad), input
 ``u = [V_a, V_b, V_c, T_L]`` (V, V, V, N m), the paper's choice. The phase model
-(DESIGN.md section 1, the paper's eqs. 1-4) is::
+(the paper's eqs. 1-4, corrected) is::
 
     v_x = R i_x + Ls di_x/dt + e_x        phase voltage v_x measured from the star point
     e_x = ke * omega * f_x(theta_e)

@@ -55,7 +55,7 @@ from bldc_course.simulate import run_open_loop
 # Under test (BLDC_COURSE_TEST=1) the heavy runs are shortened; every code path still runs.
 QUICK = os.environ.get("BLDC_COURSE_TEST") == "1"
 
-motor = MotorPars()  # the paper's motor, read as DESIGN.md fixes it
+motor = MotorPars()  # the paper's motor, with the fixes section 1 explains
 drive = DrivePars()  # 12 V, 20 kHz
 E = ss.errata_numbers(motor, drive)  # the paper's inconsistencies as numbers
 

@@ -148,7 +148,7 @@ table(
 print(f"no-load speed formula Vdc/(2 ke + R B/ke) = {w_formula:.2f} rad/s")
 
 # %%
-# Checks: find_eqpt reproduces the no-load speed 127.6 rad/s of DESIGN.md; the FOC point
+# Checks: find_eqpt reproduces the no-load speed 127.6 rad/s of lecture 1; the FOC point
 # satisfies the steady d-q equations: vd = -p w Ls iq, vq = R iq + ke w, 1.5 ke iq = B w + T_L.
 assert math.isclose(op_full.x("omega"), 127.6, rel_tol=1e-3)
 assert math.isclose(op_full.x("omega"), w_formula, rel_tol=1e-9)
