@@ -54,6 +54,9 @@ __all__ = [
     "park",
     "inv_park_abc",
     "clarke",
+    "inv_clarke",
+    "rotate",
+    "inv_rotate",
     "CPAR_NAMES",
     "N_CPAR",
     "N_STATE",
@@ -181,15 +184,33 @@ def clarke(ia, ib, ic):
 
 
 @jit
+def inv_clarke(alpha, beta):
+    """Inverse of :func:`clarke` for a zero-sum set: the phase quantities (a, b, c) of
+    ``alpha``, ``beta`` (same unit)."""
+    return alpha, -0.5 * alpha + _SQ3_2 * beta, -0.5 * alpha - _SQ3_2 * beta
+
+
+@jit
+def rotate(alpha, beta, cos_d, sin_d):
+    """Park's rotation: the (d, q) components of (alpha, beta) on a d axis at the angle
+    whose cosine and sine are ``cos_d``, ``sin_d`` (same unit)."""
+    return cos_d * alpha + sin_d * beta, -sin_d * alpha + cos_d * beta
+
+
+@jit
+def inv_rotate(d, q, cos_d, sin_d):
+    """Inverse of :func:`rotate`: (alpha, beta) of the rotor-frame (d, q)."""
+    return cos_d * d - sin_d * q, sin_d * d + cos_d * q
+
+
+@jit
 def park(ia, ib, ic, theta_e):
     """Clarke of ia, ib, ic, then Park on the d axis at electrical angle theta_e + pi (rad).
 
     Returns (d, q) in the unit of the phase quantities.
     """
     al, be = clarke(ia, ib, ic)
-    c = math.cos(theta_e + math.pi)
-    s = math.sin(theta_e + math.pi)
-    return c * al + s * be, -s * al + c * be
+    return rotate(al, be, math.cos(theta_e + math.pi), math.sin(theta_e + math.pi))
 
 
 @jit
@@ -198,11 +219,8 @@ def inv_park_abc(vd, vq, theta_e):
 
     Returns the phase quantities (va, vb, vc) in the unit of vd, vq.
     """
-    c = math.cos(theta_e + math.pi)
-    s = math.sin(theta_e + math.pi)
-    al = c * vd - s * vq
-    be = s * vd + c * vq
-    return al, -0.5 * al + _SQ3_2 * be, -0.5 * al - _SQ3_2 * be
+    al, be = inv_rotate(vd, vq, math.cos(theta_e + math.pi), math.sin(theta_e + math.pi))
+    return inv_clarke(al, be)
 
 
 @jit_inline
@@ -256,8 +274,7 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
     co = math.cos(theta_e + math.pi)
     si = math.sin(theta_e + math.pi)
     al, be = clarke(ia, ib, ic)
-    i_d = co * al + si * be
-    i_q = -si * al + co * be
+    i_d, i_q = rotate(al, be, co, si)
     vmax = c[C_V_MAX]
     vd, id_In = pi_step(id_I, 0.0, i_d, c[C_I_KP], c[C_I_KI], T, vmax)
     # q gets what the d axis leaves of the voltage circle
@@ -273,11 +290,7 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
             cd = math.cos(dl)
             sd = math.sin(dl)
         co, si = co * cd - si * sd, si * cd + co * sd
-    a_ = co * vd - si * vq
-    b_ = si * vd + co * vq
-    va = a_
-    vb = -0.5 * a_ + _SQ3_2 * b_
-    vc = -0.5 * a_ - _SQ3_2 * b_
+    va, vb, vc = inv_clarke(*inv_rotate(vd, vq, co, si))
     return (pid_I, pid_D, y_prev, spd_I, id_In, iq_In, w_ref, u_spd, ref, vq), (va), vb, vc
 
 
