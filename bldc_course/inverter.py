@@ -49,8 +49,8 @@ def six_step_legs(sector, duty, phase, Vdc):
     Returns ``(c_a, c_b, c_c, v_a, v_b, v_c)``: 1 for a driven leg (0 both switches off)
     and the driven legs' voltages (V).
     """
-    hi = (0, 0, 1, 1, 2, 2)[sector]
-    lo = (1, 2, 2, 0, 0, 1)[sector]
+    hi = HIGH[sector]
+    lo = LOW[sector]
     if duty < 0.0:
         hi, lo = lo, hi
     vhi = 0.0

@@ -27,7 +27,15 @@ import numpy as np
 from . import control as ctl
 from ._jit import jit, jit_inline, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import emf_shape, hall_count, phi1, phi2, sector_start, trap_in_sector
+from .plant import (
+    emf_shape,
+    hall_count,
+    phi1,
+    phi2,
+    sector_of_count,
+    sector_start,
+    trap_in_sector,
+)
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -625,12 +633,12 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
                 # commutation boundary come from it
                 m0 = hall_count(th, direction) if hall_events else 0.0
                 if scheme == SCHEME_SIX_STEP:
-                    # the sector (as plant.hall_sector) and the leg commands change only at a
-                    # commutation, a new duty or a new sub-period: kept, they are computed
-                    # on a few intervals instead of all
+                    # the sector and the leg commands change only at a commutation, a new
+                    # duty or a new sub-period: kept, they are computed on a few intervals
+                    # instead of all
                     if m0 != sec_m:
                         sec_m = m0
-                        sector = int(m0) % 6
+                        sector = sector_of_count(m0)
                         legs_phase = -1
                     if phase != legs_phase:
                         legs_phase = phase

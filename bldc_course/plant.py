@@ -44,6 +44,7 @@ __all__ = [
     "emf_shape",
     "hall_count",
     "hall_sector",
+    "sector_of_count",
     "phi1",
     "phi2",
     "sector_start",
@@ -149,6 +150,12 @@ def hall_count(theta_e, direction):
     return math.floor((theta_e - math.pi / 6.0) * _3_PI + 1e-7 * direction)
 
 
+@jit_inline
+def sector_of_count(m):
+    """Hall sector 0..5 of the unwrapped sector count ``m`` from :func:`hall_count`."""
+    return int(m) % 6
+
+
 @jit
 def hall_sector(theta_e, direction):
     """Hall sector 0..5 of electrical angle theta_e (rad) when moving in ``direction``
@@ -156,7 +163,7 @@ def hall_sector(theta_e, direction):
 
     Sector 0 spans [30, 90) electrical degrees, where f_a = +1 and f_b = -1.
     """
-    return int(hall_count(theta_e, direction)) % 6
+    return sector_of_count(hall_count(theta_e, direction))
 
 
 @jit
