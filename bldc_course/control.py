@@ -71,7 +71,7 @@ C_W_KP, C_W_KI, C_W_MAX, C_U_MAX = 2, 3, 4, 5
 C_I_KP, C_I_KI, C_V_MAX = 6, 7, 8
 C_TF, C_N_POS, C_N_SPD = 9, 10, 11
 C_ENC_BITS, C_SPEED_SENSOR, C_TF_SPEED = 12, 13, 14
-N_CPAR = 16
+N_CPAR = 15
 CPAR_NAMES = (
     "mode (0 open, 1 closed position loop, 2 speed loop alone)",
     "angle compensation (0/1)",
@@ -88,7 +88,6 @@ CPAR_NAMES = (
     "encoder bits (0 ideal)",
     "speed sensor (0 ideal, 1 encoder difference, 2 Hall edges)",
     "speed measurement filter time constant (s)",
-    "reserved",
 )
 MODE_OPEN, MODE_CLOSED, MODE_SPEED = 0, 1, 2
 

@@ -41,9 +41,8 @@ from .plant import (
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
 P_SHAPE, P_DTMAX, P_TRES, P_LOCKED, P_FID, P_SCHEME = 8, 9, 10, 11, 12, 13
 P_TSTAT, P_DTOUT, P_W0, P_TH0, P_DIVERGE_I, P_DIVERGE_W = 14, 15, 16, 17, 18, 19
-P_NDIV = 20  # control periods per outer-loop (speed/position) sample
-P_DTCORR = 21  # intervals longer than this (s) get the corrected freeze speed
-N_P = 32
+P_DTCORR = 20  # intervals longer than this (s) get the corrected freeze speed
+N_P = 21
 
 SCHEME_SIX_STEP, SCHEME_FOC = 0, 1
 
@@ -446,7 +445,7 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     # controller settings and state as tuples: a control step then moves no arrays
     c = (
         cpar[0], cpar[1], cpar[2], cpar[3], cpar[4], cpar[5], cpar[6], cpar[7],
-        cpar[8], cpar[9], cpar[10], cpar[11], cpar[12], cpar[13], cpar[14], cpar[15],
+        cpar[8], cpar[9], cpar[10], cpar[11], cpar[12], cpar[13], cpar[14],
     )  # fmt: skip
     g0 = gains[0]
     g1 = gains[1] if gains.shape[0] > 1 else 0.0

@@ -267,7 +267,6 @@ def build_P(motor, drive, cfg, scheme, *, locked_rotor=False, omega0=0.0, theta0
     # Vdc / (2 R) (300x per phase with two conducting), the speed at 100x the no-load speed
     P[K.P_DIVERGE_I] = 200.0 * drive.Vdc / (2.0 * motor.R) * 3.0
     P[K.P_DIVERGE_W] = 100.0 * drive.Vdc / (2.0 * motor.ke)
-    P[K.P_NDIV] = 1.0
     return P
 
 
