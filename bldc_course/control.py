@@ -198,7 +198,8 @@ def rotate(alpha, beta, cos_d, sin_d):
 
 @jit
 def inv_rotate(d, q, cos_d, sin_d):
-    """Inverse of :func:`rotate`: (alpha, beta) of the rotor-frame (d, q)."""
+    """Inverse of :func:`rotate`: (alpha, beta) of the rotor-frame ``d``, ``q`` on a d axis
+    at the angle whose cosine and sine are ``cos_d``, ``sin_d`` (same unit)."""
     return cos_d * d - sin_d * q, sin_d * d + cos_d * q
 
 
