@@ -105,20 +105,22 @@ def bench_kernel_only(results):
         "closed loop six-step": lambda: simulate("six-step", trajectory=default_trajectory()),
         "closed loop foc": lambda: simulate("foc", trajectory=default_trajectory()),
     }
+    simulate_module = sys.modules["bldc_course.simulate"]  # (the name is the function)
+    run_kernel = simulate_module.run_kernel
     for name, job in jobs.items():
-        # a single candidate calls run_one, a batch run_batch: capture whichever runs
+        # the kernel's arrays of one real call, captured where simulate hands them over
         captured = []
-        originals = {n: getattr(K, n) for n in ("run_one", "run_batch")}
-        for n, fn in originals.items():
-            setattr(K, n, lambda *a, _f=fn, _c=captured: (_c.append((_f, a)), _f(*a))[1])
+        simulate_module.run_kernel = lambda *a, _c=captured: (_c.append(a), run_kernel(*a))[1]
         try:
             job()
         finally:
-            for n, fn in originals.items():
-                setattr(K, n, fn)
-        fn, args = captured[0]
-        dur = args[3].shape[0] * args[0][K.P_T]
-        t = min_time(lambda f=fn, a=args: f(*a))
+            simulate_module.run_kernel = run_kernel
+        P, cpar, gains, TL, ref, n_out = captured[0][:6]
+        out, en, st = np.empty((K.N_CH, n_out)), np.zeros(K.N_E), np.zeros(K.N_S)
+        g = np.ascontiguousarray(np.atleast_2d(gains))[0]
+        dur = TL.shape[0] * P[K.P_T]
+        t = min_time(lambda P=P, c=cpar, g=g, TL=TL, r=ref, o=out, e=en, s=st: K.run_one(
+            P, c, g, TL, r, o, e, s))  # fmt: skip
         results[f"kernel only: {name}, 1 cand, 1 core (min)"] = per_sim_second(t, dur)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
@@ -172,9 +174,16 @@ def bench_closed_loop(results):
     traj = default_trajectory()
     dur = traj.duration
     numba.set_num_threads(1)
+    from bldc_course.simulate import ClosedLoop
+
     for scheme in ("six-step", "foc"):
         t = median_time(lambda s=scheme: simulate(s, trajectory=traj), repeats=REPEATS)
         results[f"closed loop {scheme} switching, 1 cand, 1 core"] = per_sim_second(t, dur)
+        run = ClosedLoop(scheme, trajectory=traj)  # the setting prepared once, as tuning does
+        t = median_time(run.run, repeats=REPEATS)
+        results[f"closed loop {scheme}, prepared run's .run(), 1 cand, 1 core"] = per_sim_second(
+            t, dur
+        )
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for scheme in ("six-step", "foc"):
         from bldc_course.defaults import default_gains
