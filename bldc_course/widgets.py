@@ -78,6 +78,7 @@ class PositionPIDPanel:
         self.scheme = scheme
         self.run = run
         self.simulate_kwargs = dict(simulate_kwargs)
+        self._closed_loop = None  # the ClosedLoop of these settings, made by update()
         if run is not None:
             X, F = (run.X, run.F) if hasattr(run, "X") else run
             self._X = np.asarray(X, dtype=float).reshape(-1, 3)
@@ -191,10 +192,10 @@ class PositionPIDPanel:
         from . import plots
         from .simulate import ClosedLoop
 
-        if getattr(self, "_run", None) is None:  # the panel's setting, prepared once
-            self._run = ClosedLoop(self.scheme, **self.simulate_kwargs)
+        if self._closed_loop is None:  # the panel's setting, prepared on the first draw
+            self._closed_loop = ClosedLoop(self.scheme, **self.simulate_kwargs)
         g = self.gains
-        self.result = self._run.run(g)
+        self.result = self._closed_loop.run(g)
         obj = {
             k: (bool(v) if k == "failed" else float(v)) for k, v in self.result.objectives.items()
         }
