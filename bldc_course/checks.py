@@ -1,8 +1,7 @@
 """Argument checks shared by the modules: one line naming the argument, its value and what
 is allowed.
 
-Each raises :class:`~bldc_course.params.ParameterError` (a ``ValueError``), so a caller
-can catch either.
+Each raises :class:`ParameterError` (a ``ValueError``), so a caller can catch either.
 """
 
 from __future__ import annotations
@@ -11,48 +10,58 @@ import math
 
 import numpy as np
 
-from .params import ParameterError
+__all__ = [
+    "ParameterError", "SCHEMES", "check_real", "check_int", "check_samples", "check_scheme",
+]  # fmt: skip
 
-__all__ = ["SCHEMES", "check_real", "check_int", "check_samples", "check_scheme"]
+
+class ParameterError(ValueError):
+    """A parameter value that is not physical or not supported; the message says which."""
+
 
 #: The drive schemes: trapezoidal six-step commutation and field-oriented control.
 SCHEMES = ("six-step", "foc")
 
 
-def check_real(name, value, lo=None, hi=None, unit="-", *, lo_open=True, hi_open=False):
+def check_real(name, value, lo=None, hi=None, unit="-", *, lo_open=True, hi_open=False,
+               owner=None):  # fmt: skip
     """A real, finite number for argument ``name``, within ``lo < value <= hi``.
 
     Parameters
     ----------
     name : str
-        The argument's name, for the message.
+        The argument's (or field's) name, for the message.
     value : object
         The value to check.
     lo, hi : float, optional
         Bounds; None for none.
     unit : str
-        The value's unit, for the message.
+        The value's unit (or what it is), for the message; empty for none.
     lo_open, hi_open : bool
         Whether ``lo`` and ``hi`` themselves are refused (default: ``lo`` is, ``hi`` not).
+    owner : str, optional
+        The dataclass the field belongs to: the message then names ``owner.name``.
 
     Returns
     -------
     float
         The value.
     """
+    label = name if owner is None else f"{owner}.{name}"
+    tail = f" ({unit})" if unit else ""
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
-        raise ParameterError(f"{name} = {value!r}: must be a real number ({unit})")
+        raise ParameterError(f"{label} = {value!r}: must be a real number{tail}")
     v = float(value)
     if not math.isfinite(v):
-        raise ParameterError(f"{name} = {value!r}: must be finite ({unit})")
+        raise ParameterError(f"{label} = {value!r}: must be a finite number{tail}")
     bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
     bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
     if bad_lo or bad_hi:
         lo_s = "" if lo is None else f"{lo:g} {'<' if lo_open else '<='} "
         hi_s = "" if hi is None else f" {'<' if hi_open else '<='} {hi:g}"
-        raise ParameterError(f"{name} = {value!r}: allowed is {lo_s}{name}{hi_s} ({unit})")
+        raise ParameterError(f"{label} = {value!r}: allowed is {lo_s}{name}{hi_s}{tail}")
     return v
 
 

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
+from .checks import ParameterError, check_real
+
 __all__ = [
     "TABLE_I",
     "MotorPars",
@@ -45,30 +47,6 @@ TABLE_I = {
 }
 
 EMF_SHAPES = ("trapezoidal", "sinusoidal")
-
-
-class ParameterError(ValueError):
-    """A parameter value that is not physical or not supported; the message says which."""
-
-
-def _check_real(owner, name, value, lo=None, hi=None, lo_open=True, hi_open=False, why=""):
-    """Refuse NaN, inf and values outside (lo, hi]; the message names field, value, range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(
-            f"{owner}.{name} = {value!r}: must be a real number{(' (' + why + ')') if why else ''}"
-        )
-    v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(f"{owner}.{name} = {value!r}: must be a finite number")
-    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
-    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
-    if bad_lo or bad_hi:
-        lo_s = "" if lo is None else (f"{lo:g} <{'' if lo_open else '='} ")
-        hi_s = "" if hi is None else (f" <{'' if hi_open else '='} {hi:g}")
-        rng = f"{lo_s}{name}{hi_s}"
-        raise ParameterError(
-            f"{owner}.{name} = {value!r}: allowed is {rng}{(' (' + why + ')') if why else ''}"
-        )
 
 
 @dataclass(frozen=True)
@@ -105,11 +83,11 @@ class MotorPars:
 
     def __post_init__(self):
         o = "MotorPars"
-        _check_real(o, "R", self.R, lo=0.0, why="phase resistance in ohm")
-        _check_real(o, "Ls", self.Ls, lo=0.0, why="phase inductance in H")
-        _check_real(o, "ke", self.ke, lo=0.0, why="back-EMF constant in V s/rad")
-        _check_real(o, "J", self.J, lo=0.0, why="inertia in kg m^2")
-        _check_real(o, "B", self.B, lo=0.0, lo_open=False, why="friction in N m s/rad")
+        check_real("R", self.R, lo=0.0, unit="phase resistance in ohm", owner=o)
+        check_real("Ls", self.Ls, lo=0.0, unit="phase inductance in H", owner=o)
+        check_real("ke", self.ke, lo=0.0, unit="back-EMF constant in V s/rad", owner=o)
+        check_real("J", self.J, lo=0.0, unit="inertia in kg m^2", owner=o)
+        check_real("B", self.B, lo=0.0, lo_open=False, unit="friction in N m s/rad", owner=o)
         if (
             isinstance(self.p, bool)
             or not isinstance(self.p, (int, float))
@@ -173,16 +151,16 @@ class DrivePars:
     f_pwm: float = 20e3
 
     def __post_init__(self):
-        _check_real("DrivePars", "Vdc", self.Vdc, lo=0.0, why="DC-link voltage in V")
-        _check_real(
-            "DrivePars",
+        check_real("Vdc", self.Vdc, lo=0.0, unit="DC-link voltage in V", owner="DrivePars")
+        check_real(
             "f_pwm",
             self.f_pwm,
             lo=1.0,
             lo_open=False,
             hi=1e6,
-            why="Hz; above 1 MHz the PWM period (< 1 us) cannot be resolved to 0.1 % duty "
+            unit="Hz; above 1 MHz the PWM period (< 1 us) cannot be resolved to 0.1 % duty "
             "by the 1 ns event resolution",
+            owner="DrivePars",
         )
 
     @property
@@ -274,13 +252,15 @@ class SimCfg:
                 f"SimCfg.fidelity = {self.fidelity!r}: allowed are 'switching', 'average'"
             )
         if self.dt_max is not None:
-            _check_real("SimCfg", "dt_max", self.dt_max, lo=0.0, why="s, or None for the default")
+            check_real(
+                "dt_max", self.dt_max, lo=0.0, unit="s, or None for the default", owner="SimCfg"
+            )
         if self.dt_correct is not None and self.dt_correct != math.inf:
-            _check_real(
-                "SimCfg", "dt_correct", self.dt_correct, lo=0.0,
-                why="s, math.inf for no correction, or None for the default",
+            check_real(
+                "dt_correct", self.dt_correct, lo=0.0,
+                unit="s, math.inf for no correction, or None for the default", owner="SimCfg",
             )  # fmt: skip
-        _check_real("SimCfg", "t_res", self.t_res, lo=0.0, hi=1e-6, why="s")
+        check_real("t_res", self.t_res, lo=0.0, hi=1e-6, unit="s", owner="SimCfg")
 
     def step(self, scheme: str, motor: MotorPars) -> float:
         """The interval cap (s) the kernel uses for ``scheme`` on ``motor``: ``dt_max`` when

@@ -22,6 +22,7 @@ from . import control as ctl
 from . import guards
 from . import kernel as K
 from . import objectives as obj
+from .checks import check_real
 from .defaults import default_gains
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
 from .plant import SHAPE_CODES
@@ -89,16 +90,14 @@ class LoopCfg:
     angle_compensation: bool = True
 
     def __post_init__(self):
-        from .params import _check_real
-
-        _check_real("LoopCfg", "w_max", self.w_max, lo=0.0, why="rad/s")
-        _check_real("LoopCfg", "duty_max", self.duty_max, lo=0.0, hi=1.0, why="-")
-        _check_real("LoopCfg", "i_max", self.i_max, lo=0.0, why="A")
+        check_real("w_max", self.w_max, lo=0.0, unit="rad/s", owner="LoopCfg")
+        check_real("duty_max", self.duty_max, lo=0.0, hi=1.0, unit="-", owner="LoopCfg")
+        check_real("i_max", self.i_max, lo=0.0, unit="A", owner="LoopCfg")
         if self.v_max is not None:
-            _check_real("LoopCfg", "v_max", self.v_max, lo=0.0, why="V")
+            check_real("v_max", self.v_max, lo=0.0, unit="V", owner="LoopCfg")
         if self.Tf is not None:
-            _check_real("LoopCfg", "Tf", self.Tf, lo=0.0, lo_open=False, why="s")
-        _check_real("LoopCfg", "Tf_speed", self.Tf_speed, lo=0.0, lo_open=False, why="s")
+            check_real("Tf", self.Tf, lo=0.0, lo_open=False, unit="s", owner="LoopCfg")
+        check_real("Tf_speed", self.Tf_speed, lo=0.0, lo_open=False, unit="s", owner="LoopCfg")
         for name in ("n_pos", "n_spd"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
