@@ -27,15 +27,17 @@ import numpy as np
 from . import control as ctl
 from ._jit import jit, jit_inline, jit_parallel
 from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
+from .plant import diode_zero_time as _diode_zero_time
 from .plant import (
     emf_shape,
     hall_count,
-    phi1,
-    phi2,
     sector_of_count,
     sector_start,
     trap_in_sector,
 )
+from .plant import mechanics as _mech
+from .plant import one_minus_exp as _one_minus_exp
+from .plant import time_to_turn as _hall_time
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -73,113 +75,6 @@ N_S = 8
 # ---- energies (J) over the whole run -------------------------------------------------
 E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_E = 9
-
-
-# (-1)^k / (k + 2)! for k = 0 .. 13: 1 - exp(-y) = y - y^2 (D0 + D1 y + ... + D13 y^13)
-_D = tuple((-1.0) ** k / math.factorial(k + 2) for k in range(14))
-
-
-@jit_inline
-def _one_minus_exp(y):
-    """``1 - exp(-y)`` for ``y >= 0`` (-): the intervals' and samples' ``1 - exp(-s/tau)``.
-
-    For ``y <= 0.35`` (s <= 57 us at the paper's tau = 164 us) the Taylor series to y^15,
-    inlined: the first term left out is below 1e-20 of the result (agrees with libm to
-    1 ulp, tested), and there is no libm call, whose caller-saved registers cost spills
-    on the interval path (callgrind: 3.5 % fewer instructions in the closed FOC loop).
-    The series is summed by Estrin's scheme (pairs, then pairs of pairs with y^2, y^4,
-    y^8), not Horner's: 4 dependent multiply-adds instead of 14, and this sum sits on
-    the critical path of every interval (perf: Horner's chain was the hottest code of the
-    kernel; Estrin's took 3-4 % off six-step and 7-8 % off FOC).  The leading ``y`` is
-    kept out of the sum so the rounding stays at 1 ulp.  Larger y: ``-expm1(-y)``.
-    """
-    if y <= 0.35:
-        y2 = y * y
-        y4 = y2 * y2
-        y8 = y4 * y4
-        r0 = (_D[0] + _D[1] * y) + (_D[2] + _D[3] * y) * y2
-        r1 = (_D[4] + _D[5] * y) + (_D[6] + _D[7] * y) * y2
-        r2 = (_D[8] + _D[9] * y) + (_D[10] + _D[11] * y) * y2
-        return y - y2 * ((r0 + r1 * y4) + (r2 + (_D[12] + _D[13] * y) * y4) * y8)
-    return -math.expm1(-y)
-
-
-# 1 / (2k + 3) for k = 0 .. 8: log(1 + y) = 2 s + 2 s z (L0 + L1 z + ... + L8 z^8), with
-# s = y / (2 + y) and z = s^2 (the series of 2 atanh(s))
-_L = tuple(1.0 / (2 * k + 3) for k in range(9))
-
-
-@jit_inline
-def _diode_zero_time(i, a, tau):
-    """Time (s) at which ``a + (i - a) exp(-t/tau)`` reaches zero, for ``i / a < 0`` (a
-    diode's current ``i`` (A) heading for the opposite sign ``a`` (A) of its asymptote):
-    ``tau log(1 + y)`` with ``y = -i / a > 0``.
-
-    Through ``s = y / (2 + y) = i / (i - 2 a)`` (one division) and the series of
-    ``log(1 + y) = 2 atanh(s)`` for ``s <= 1/6`` (y <= 0.4, t <= 0.34 tau: every zero
-    inside an interval of the default 50 us cap at the paper's tau = 164 us): ten terms,
-    the first left out below 1.3e-17 of the result, summed by Estrin's scheme with the
-    leading ``2 s`` kept apart: within 3.4e-16 of the exact time (tested against 120-bit
-    arithmetic), where the former ``tau log(1 - i / a)`` lost up to 1e-4 of a tiny time
-    to the rounding of ``1 - i / a``. Inlined, it replaced that libm ``log``, whose call
-    spilled the interval loop's registers (perf: 9 % of the closed-loop six-step
-    kernel's samples were in it; the kernel took 4-5 % less time). Larger s: ``log1p``.
-    """
-    s = i / (i - 2.0 * a)
-    if s <= 1.0 / 6.0:
-        z = s * s
-        z2 = z * z
-        z4 = z2 * z2
-        q0 = (_L[0] + _L[1] * z) + (_L[2] + _L[3] * z) * z2
-        q1 = (_L[4] + _L[5] * z) + (_L[6] + _L[7] * z) * z2
-        s2 = s + s
-        return tau * (s2 + (s2 * z) * ((q0 + q1 * z4) + _L[8] * (z4 * z4)))
-    return tau * math.log1p(-i / a)
-
-
-@jit_inline
-def _mech(w0, s, beta, lam, inv_den, A0, C0, el):
-    """Speed and its integral after time s for w' = A0 + C0 exp(-lam s) - beta w.
-
-    Exact solution; ``el = exp(-lam s)`` is passed in (the currents need it too), and
-    ``exp(-beta s)`` comes from its series since beta s (B/J times a few us) is ~1e-5.
-    Returns ``(w(s), integral_0^s w)``; beta = B/J (1/s), lam = R/Ls (1/s),
-    ``inv_den = 1 / (beta - lam)`` (s), precomputed once per run instead of a division
-    per interval.
-    """
-    # (constants as products: without fast-math the compiler keeps x / 6.0 a division)
-    x = beta * s
-    if x < 1e-3:
-        eb = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
-        p1b = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0)))
-        p2b = 0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))
-    else:
-        eb = math.exp(-x)
-        p1b = phi1(-x)
-        p2b = phi2(-x)
-    ls = lam * s
-    # s phi1(-lam s) = (1 - el) / lam, with 1 / lam hoisted out of the loop by the compiler
-    sp1l = (1.0 - el) * (1.0 / lam) if ls > 1e-8 else s * (1.0 - 0.5 * ls)
-    w = w0 * eb + A0 * s * p1b + C0 * (el - eb) * inv_den
-    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * (sp1l - s * p1b) * inv_den
-    return w, wi
-
-
-@jit
-def _hall_time(dist, pw, pa):
-    """Time (s) to turn ``dist`` (rad) at speed ``pw`` and acceleration ``pa`` (electrical),
-    the smallest positive root of pw s + pa s^2 / 2 = dist; inf when it is never reached.
-
-    A function of its own, called only when a boundary is within reach: inlined, the
-    compiler evaluated its square root and division on every interval.
-    """
-    disc = pw * pw + 2.0 * pa * dist
-    if disc < 0.0:
-        return math.inf
-    den = pw + math.sqrt(disc)
-    if den <= 0.0:
-        return math.inf
-    return 2.0 * dist / den
 
 
 @jit_inline

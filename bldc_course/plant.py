@@ -49,6 +49,15 @@ __all__ = [
     "phi2",
     "sector_start",
     "trap_in_sector",
+    "one_minus_exp",
+    "exponential_currents",
+    "currents_at",
+    "torque_terms",
+    "mechanics",
+    "advance",
+    "interval_integrals",
+    "diode_zero_time",
+    "time_to_turn",
 ]
 
 #: Integer codes of the back-EMF shapes inside the kernel.
@@ -180,6 +189,182 @@ def phi2(x):
     if abs(x) < 1e-3:
         return 0.5 + x / 6.0 + x * x / 24.0
     return (math.expm1(x) - x) / (x * x)
+
+
+# ---- one interval in closed form ----------------------------------------------------
+# (-1)^k / (k + 2)! for k = 0 .. 13: 1 - exp(-y) = y - y^2 (D0 + D1 y + ... + D13 y^13)
+_D = tuple((-1.0) ** k / math.factorial(k + 2) for k in range(14))
+
+
+@jit_inline
+def one_minus_exp(y):
+    """``1 - exp(-y)`` (-) for ``y >= 0``: how far an interval of ``y`` electrical time
+    constants has decayed.
+
+    For ``y <= 0.35`` its Taylor series to y^15 summed by Estrin's scheme (within 1 ulp
+    of libm, tested), so the interval path makes no libm call; ``-expm1(-y)`` beyond.
+    """
+    if y <= 0.35:
+        y2 = y * y
+        y4 = y2 * y2
+        y8 = y4 * y4
+        r0 = (_D[0] + _D[1] * y) + (_D[2] + _D[3] * y) * y2
+        r1 = (_D[4] + _D[5] * y) + (_D[6] + _D[7] * y) * y2
+        r2 = (_D[8] + _D[9] * y) + (_D[10] + _D[11] * y) * y2
+        return y - y2 * ((r0 + r1 * y4) + (r2 + (_D[12] + _D[13] * y) * y4) * y8)
+    return -math.expm1(-y)
+
+
+@jit_inline
+def exponential_currents(i, u, inv_R):
+    """The phase currents over an interval: ``i_x(s) = a_x + b_x exp(-s/tau)``.
+
+    With every conducting phase driven by the constant ``u_x = v_xN - v_n - e_x`` (V)
+    and equal R and Ls, ``Ls di_x/dt = u_x - R i_x`` is a first-order exponential.
+    ``i`` are the currents at the start (A), ``inv_R = 1/R`` (1/Ohm). Returns the
+    asymptotes ``a = u/R`` and the decaying parts ``b = i - a`` (A), triples.
+    """
+    a0 = u[0] * inv_R
+    a1 = u[1] * inv_R
+    a2 = u[2] * inv_R
+    return (a0, a1, a2), (i[0] - a0, i[1] - a1, i[2] - a2)
+
+
+@jit_inline
+def currents_at(a, b, E):
+    """The phase currents ``a_x + b_x E`` (A) where ``E = exp(-s/tau)`` (-)."""
+    return a[0] + b[0] * E, a[1] + b[1] * E, a[2] + b[2] * E
+
+
+@jit_inline
+def torque_terms(ke, f, a, b):
+    """The torque over an interval, ``Te(s) = T_inf + dT exp(-s/tau)`` (N m).
+
+    ``Te = ke sum f_x i_x`` with the shapes ``f`` frozen and the currents of
+    :func:`exponential_currents` (``a``, ``b`` in A; ``ke`` in V s/rad). Returns
+    ``(T_inf, dT)``.
+    """
+    return (ke * (f[0] * a[0] + f[1] * a[1] + f[2] * a[2]),
+            ke * (f[0] * b[0] + f[1] * b[1] + f[2] * b[2]))  # fmt: skip
+
+
+@jit_inline
+def mechanics(w0, s, beta, lam, inv_den, A0, C0, el):
+    """Speed (rad/s) and its integral (rad) after ``s`` (s) for ``w' = A0 + C0 exp(-lam s)
+    - beta w``: ``J w' = Te - B w - T_L`` with the torque of :func:`torque_terms`.
+
+    Exact solution. ``beta = B/J``, ``lam = R/Ls`` (1/s), ``inv_den = 1/(beta - lam)``
+    (s), ``A0 = (T_inf - T_L)/J``, ``C0 = dT/J`` (rad/s^2); ``el = exp(-lam s)`` is the
+    currents' decay, passed in. ``exp(-beta s)`` comes from its series when ``beta s <
+    1e-3`` (B/J times a few us is ~1e-5). Returns ``(w(s), integral_0^s w)``.
+    """
+    # (constants as products: without fast-math the compiler keeps x / 6.0 a division)
+    x = beta * s
+    if x < 1e-3:
+        eb = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
+        p1b = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0)))
+        p2b = 0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))
+    else:
+        eb = math.exp(-x)
+        p1b = phi1(-x)
+        p2b = phi2(-x)
+    ls = lam * s
+    # s phi1(-lam s) = (1 - el) / lam, with 1 / lam hoisted out of the loop by the compiler
+    sp1l = (1.0 - el) * (1.0 / lam) if ls > 1e-8 else s * (1.0 - 0.5 * ls)
+    w = w0 * eb + A0 * s * p1b + C0 * (el - eb) * inv_den
+    wi = w0 * s * p1b + A0 * s * s * p2b + C0 * (sp1l - s * p1b) * inv_den
+    return w, wi
+
+
+@jit_inline
+def advance(i, w, u, f, TL, h, E, m):
+    """The phase model solved over an interval of length ``h`` (s) with ``u`` (V), the
+    shapes ``f`` (-) and the load ``TL`` (N m) constant.
+
+    ``i`` start currents (A), ``w`` start speed (rad/s), ``E = exp(-h/tau)``; ``m`` the
+    motor as ``(ke, inv_R, inv_J, beta, lam, inv_den, locked)`` (see :func:`mechanics`).
+    Returns ``(a, b, T_inf, dT, A0, C0, w(h), integral of w)``: the currents and torque
+    as functions of time (:func:`exponential_currents`, :func:`torque_terms`) and the
+    mechanics' forcing; a locked rotor keeps ``w = 0``.
+    """
+    ke, inv_R, inv_J, beta, lam, inv_den, locked = m
+    a, b = exponential_currents(i, u, inv_R)
+    ti, dT = torque_terms(ke, f, a, b)
+    A0 = 0.0
+    C0 = 0.0
+    w1 = 0.0
+    wint = 0.0
+    if not locked:
+        A0 = (ti - TL) * inv_J
+        C0 = dT * inv_J
+        w1, wint = mechanics(w, h, beta, lam, inv_den, A0, C0, E)
+    return a, b, ti, dT, A0, C0, w1, wint
+
+
+@jit_inline
+def interval_integrals(a, b, ti, dT, h, tau, oneE, oneE2):
+    """Integrals over an interval of length ``h`` (s) in closed form.
+
+    From :func:`exponential_currents` and :func:`torque_terms` with ``oneE = 1 -
+    exp(-h/tau)`` and ``oneE2 = 1 - exp(-2 h/tau)``: ``(q, sum_i2, te, te2)``, the
+    charge of each phase ``integral i_x`` (A s, a triple), ``integral sum_x i_x^2`` (A^2 s),
+    ``integral Te`` (N m s) and ``integral Te^2`` (N^2 m^2 s).
+    """
+    q = (a[0] * h + b[0] * tau * oneE, a[1] * h + b[1] * tau * oneE,
+         a[2] * h + b[2] * tau * oneE)  # fmt: skip
+    cu = (
+        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) * h
+        + 2.0 * (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) * tau * oneE
+        + (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]) * 0.5 * tau * oneE2
+    )
+    teint = ti * h + dT * tau * oneE
+    te2int = ti * ti * h + 2.0 * ti * dT * tau * oneE + dT * dT * 0.5 * tau * oneE2
+    return q, cu, teint, te2int
+
+
+# 1 / (2k + 3) for k = 0 .. 8: log(1 + y) = 2 s + 2 s z (L0 + L1 z + ... + L8 z^8), with
+# s = y / (2 + y) and z = s^2 (the series of 2 atanh(s))
+_L = tuple(1.0 / (2 * k + 3) for k in range(9))
+
+
+@jit_inline
+def diode_zero_time(i, a, tau):
+    """Time (s) at which ``a + (i - a) exp(-t/tau)`` reaches zero, for ``i / a < 0``: a
+    freewheeling diode's current ``i`` (A) heading for an asymptote ``a`` (A) of the
+    other sign, where the diode turns off.
+
+    ``tau log(1 + y)`` with ``y = -i/a``, through ``s = y / (2 + y) = i / (i - 2 a)`` and
+    the series of ``log(1 + y) = 2 atanh(s)`` for ``s <= 1/6`` (zeros up to 0.34 tau),
+    within 3.4e-16 of the exact time (tested); ``log1p`` beyond.
+    """
+    s = i / (i - 2.0 * a)
+    if s <= 1.0 / 6.0:
+        z = s * s
+        z2 = z * z
+        z4 = z2 * z2
+        q0 = (_L[0] + _L[1] * z) + (_L[2] + _L[3] * z) * z2
+        q1 = (_L[4] + _L[5] * z) + (_L[6] + _L[7] * z) * z2
+        s2 = s + s
+        return tau * (s2 + (s2 * z) * ((q0 + q1 * z4) + _L[8] * (z4 * z4)))
+    return tau * math.log1p(-i / a)
+
+
+@jit
+def time_to_turn(dist, pw, pa):
+    """Time (s) for the rotor to turn ``dist`` (electrical rad) at speed ``pw`` (rad/s)
+    and acceleration ``pa`` (rad/s^2), both electrical: the smallest positive root of
+    ``pw s + pa s^2 / 2 = dist``; inf when it is never reached.
+
+    Compiled on its own, not inlined: it is called only when a Hall boundary is within
+    reach, and inlined its square root and division ran on every interval.
+    """
+    disc = pw * pw + 2.0 * pa * dist
+    if disc < 0.0:
+        return math.inf
+    den = pw + math.sqrt(disc)
+    if den <= 0.0:
+        return math.inf
+    return 2.0 * dist / den
 
 
 def _trapezoid(th):
