@@ -105,6 +105,8 @@ STATE_NAMES = (
     "command",
 )
 N_STATE = len(STATE_NAMES)
+#: Indices of the state entries the kernel records.
+S_W_REF, S_U_SPD, S_THETA_REF, S_COMMAND = 6, 7, 8, 9
 
 _SQ3_2 = 0.5 * math.sqrt(3.0)
 
@@ -178,27 +180,30 @@ def pi_step(I, r, y, kp, ki, Ts, umax):
 
 @jit
 def clarke(ia, ib, ic):
-    """Amplitude-invariant Clarke transform of ia, ib, ic: (alpha, beta), same unit."""
+    """Amplitude-invariant Clarke transform: ``(alpha, beta)`` of the phase quantities
+    ``ia``, ``ib``, ``ic`` (same unit)."""
     return (2.0 * ia - ib - ic) / 3.0, (ib - ic) / math.sqrt(3.0)
 
 
 @jit
 def inv_clarke(alpha, beta):
-    """Inverse of :func:`clarke` for a zero-sum set: the phase quantities (a, b, c) of
-    ``alpha``, ``beta`` (same unit)."""
+    """Inverse of :func:`clarke` for a zero-sum set: the phase quantities ``(a, b, c)``
+    of ``alpha``, ``beta`` (same unit)."""
     return alpha, -0.5 * alpha + _SQ3_2 * beta, -0.5 * alpha - _SQ3_2 * beta
 
 
 @jit
 def rotate(alpha, beta, cos_d, sin_d):
-    """Park's rotation: the (d, q) components of (alpha, beta) on a d axis at the angle
-    whose cosine and sine are ``cos_d``, ``sin_d`` (same unit)."""
+    """Park's rotation: the ``(d, q)`` components of ``(alpha, beta)`` on a d axis at
+    the angle whose cosine and sine are ``cos_d``, ``sin_d`` (same unit as alpha,
+    beta). The angle's cos/sin come in so that one pair serves both directions."""
     return cos_d * alpha + sin_d * beta, -sin_d * alpha + cos_d * beta
 
 
 @jit
 def inv_rotate(d, q, cos_d, sin_d):
-    """Inverse of :func:`rotate`: (alpha, beta) of the rotor-frame (d, q)."""
+    """Inverse of :func:`rotate`: ``(alpha, beta)`` of the rotor-frame ``(d, q)``
+    with the d axis at the angle of cosine ``cos_d`` and sine ``sin_d``."""
     return cos_d * d - sin_d * q, sin_d * d + cos_d * q
 
 
@@ -223,29 +228,57 @@ def inv_park_abc(vd, vq, theta_e):
 
 
 @jit_inline
-def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, ref, k):
+def step(cs, c, scheme, T, p, g, i, w, theta_e, theta_m_meas, ref, k):
     """The whole controller for one sample.
 
-    Parameters: ``cs`` the state tuple (``STATE_NAMES``), ``c`` the settings tuple
-    (``CPAR_NAMES``), ``scheme`` 0 six-step / 1 FOC, ``T`` the control period (s), ``p``
-    pole pairs, ``g0..g2`` the candidate's gains (position PID kp (1/s), ki (1/s^2),
-    kd (-)) or open-loop command, the sampled currents (A), speed (rad/s, as measured),
-    electrical angle (rad), measured mechanical angle (rad), reference (rad), sample k.
+    Parameters
+    ----------
+    cs : tuple
+        Controller state (``STATE_NAMES``).
+    c : tuple
+        Settings (``CPAR_NAMES``, :func:`settings`).
+    scheme : int
+        0 six-step, 1 FOC.
+    T : float
+        Control period (s).
+    p : float
+        Pole pairs.
+    g : (float, float, float)
+        The candidate's gains (position PID kp (1/s), ki (1/s^2), kd (-)) or open-loop
+        command (six-step duty; FOC vd, vq (V)).
+    i : (float, float, float)
+        Sampled phase currents (A).
+    w : float
+        Speed as measured (rad/s).
+    theta_e : float
+        Electrical angle (rad).
+    theta_m_meas : float
+        Measured mechanical angle (rad).
+    ref : float
+        Reference (rad; rad/s for the speed loop alone).
+    k : int
+        Sample number.
 
-    Returns ``(state, cmd0, cmd1, cmd2)``: six-step ``cmd0`` is the signed duty (-); FOC
-    ``cmd0..2`` the phase-voltage references (V) for the modulator.
+    Returns
+    -------
+    tuple
+        ``(state, cmd)``: six-step ``cmd[0]`` is the signed duty (-); FOC ``cmd`` the
+        phase-voltage references (V) for the modulator.
     """
+    g0, g1, g2 = g
+    ia, ib, ic = i
     pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, _r, _cmd = cs
     if k == 0:
         y_prev = theta_m_meas
     if c[C_MODE] < 0.5:
         if scheme == 0:
-            return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g0), (g0), 0.0, 0.0
+            return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g0), (g0, 0.0, 0.0)
         th = theta_e
         if c[C_ANGLE_COMP] > 0.5:
             th = theta_e + 1.5 * T * p * w
-        va, vb, vc = inv_park_abc(g0, g1, th)
-        return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g1), (va), vb, vc
+        return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, g1), inv_park_abc(
+            g0, g1, th
+        )
     npos = int(c[C_N_POS])
     nspd = int(c[C_N_SPD])
     if c[C_MODE] > 1.5:
@@ -263,12 +296,8 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
             wki = g1
         u_spd, spd_I = pi_step(spd_I, w_ref, w, wkp, wki, nspd * T, c[C_U_MAX])
     if scheme == 0:
-        return (
-            (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, u_spd),
-            (u_spd),
-            0.0,
-            0.0,
-        )
+        cmd = (u_spd, 0.0, 0.0)
+        return (pid_I, pid_D, y_prev, spd_I, id_I, iq_I, w_ref, u_spd, ref, u_spd), cmd
     # one cos/sin pair serves Park at theta_e and inverse Park at theta_e + delta
     co = math.cos(theta_e + math.pi)
     si = math.sin(theta_e + math.pi)
@@ -289,8 +318,80 @@ def step(cs, c, scheme, T, p, g0, g1, g2, ia, ib, ic, w, theta_e, theta_m_meas, 
             cd = math.cos(dl)
             sd = math.sin(dl)
         co, si = co * cd - si * sd, si * cd + co * sd
-    va, vb, vc = inv_clarke(*inv_rotate(vd, vq, co, si))
-    return (pid_I, pid_D, y_prev, spd_I, id_In, iq_In, w_ref, u_spd, ref, vq), (va), vb, vc
+    al, be = inv_rotate(vd, vq, co, si)
+    return (pid_I, pid_D, y_prev, spd_I, id_In, iq_In, w_ref, u_spd, ref, vq), inv_clarke(al, be)
+
+
+@jit_inline
+def settings(cpar):
+    """The settings array ``cpar`` (``CPAR_NAMES``) as the tuple :func:`step` reads
+    (a tuple: a control step then moves no arrays)."""
+    return (cpar[0], cpar[1], cpar[2], cpar[3], cpar[4], cpar[5], cpar[6], cpar[7],
+            cpar[8], cpar[9], cpar[10], cpar[11], cpar[12], cpar[13], cpar[14])  # fmt: skip
+
+
+@jit_inline
+def sensors(c):
+    """The sensors' settings from the settings tuple ``c``: ``(q_enc, speed_sensor,
+    tf_speed)``, the encoder quantum (rad, 0 ideal), the speed sensor (0 ideal, 1 encoder
+    difference, 2 Hall edges) and the encoder speed filter's time constant (s)."""
+    enc_bits = int(c[C_ENC_BITS])
+    q_enc = 2.0 * math.pi / 2.0**enc_bits if enc_bits > 0 else 0.0
+    return q_enc, int(c[C_SPEED_SENSOR]), c[C_TF_SPEED]
+
+
+@jit_inline
+def encoder_angle(theta_m, q_enc):
+    """The encoder's reading (rad) of the mechanical angle ``theta_m`` (rad): rounded
+    to its quantum ``q_enc`` (rad; 0 is an ideal encoder)."""
+    if q_enc > 0.0:
+        return math.floor(theta_m / q_enc + 0.5) * q_enc
+    return theta_m
+
+
+@jit_inline
+def sense(sens, sensor, T, p, w, theta_e, t, edges):
+    """The measurements the controller samples at time ``t``.
+
+    Parameters
+    ----------
+    sens : (float, float)
+        The last speed measurement (rad/s) and encoder reading (rad).
+    sensor : tuple
+        The sensors' settings (:func:`sensors`).
+    T : float
+        Control period (s).
+    p : float
+        Pole pairs.
+    w, theta_e : float
+        The rotor's speed (rad/s) and electrical angle (rad).
+    t : float
+        Time (s).
+    edges : (float, float, float)
+        The last two Hall edges (s; -1 before any) and the direction of the last.
+
+    Returns
+    -------
+    tuple
+        ``((w_meas, theta_m), theta_m)``: the speed as measured -- ideal, the encoder
+        difference through a first-order filter, or 60 electrical degrees over the time
+        between the last two Hall edges, bounded by the time since the last (it decays
+        at standstill) -- and the encoder reading ``theta_m`` (rad).
+    """
+    w_meas, thq_prev = sens
+    q_enc, speed_sensor, tf_w = sensor
+    thm = encoder_angle(theta_e / p, q_enc)
+    if speed_sensor == 0:
+        w_meas = w
+    elif speed_sensor == 1:
+        w_meas += T / (tf_w + T) * ((thm - thq_prev) / T - w_meas)
+    else:
+        t_edge, t_edge_prev, edge_dir = edges
+        w_meas = 0.0
+        if t_edge_prev >= 0.0:
+            dt_e = max(t_edge - t_edge_prev, t - t_edge)
+            w_meas = edge_dir * (math.pi / 3.0) / p / dt_e
+    return (w_meas, thm), thm
 
 
 # ---- plain-Python references of the laws, for tests and the lecture ------------------------

@@ -1,18 +1,36 @@
 """The compiled simulation kernel: motor + inverter + controller, a batch at a time.
 
-One call simulates a batch of candidates (rows of ``cpar``) that share the motor, the
+One call simulates a batch of candidates (rows of ``gains``) that share the motor, the
 drive, the load profile and the reference; ``numba.prange`` spreads the rows over the
 cores, and each row runs exactly the same code as it would alone, so a batch result is
 identical to simulating its rows one at a time.
 
-Time is cut into control periods (one PWM period by default).  At the start of period
-``k`` the controller samples the plant and computes the command that the PWM applies in
-period ``k + 1`` (a one-sample computation delay, as on a microcontroller); in period
-``k`` it applies the command computed at ``k - 1``.  Inside a period the PWM edges, the
-Hall commutations and the diode turn-offs cut the period into intervals that
-:mod:`bldc_course.plant` solves in closed form.
+Time is cut into control periods (one PWM period).  At the start of period ``k`` the
+controller samples the plant and computes the command that the PWM applies in period
+``k + 1`` (a one-sample computation delay, as on a microcontroller); in period ``k`` it
+applies the command computed at ``k - 1``.  :func:`run_one` is the loop::
 
-Everything is passed as flat float arrays with the named indices below, so the kernel is
+    for each control period k:
+        sense, control          -> the command of period k + 1      (control.py)
+        PWM schedule            -> sub-periods of fixed leg state   (inverter.py)
+        for each sub-period, interval by interval up to its end:
+            _propose            its length, six-step's legs for the Hall sector
+            _freeze             the back-EMF frozen, the legs solved, the interval cut at
+                                the first event (a diode current reaching zero, a Hall
+                                edge)                               (inverter.py)
+            _advance            the plant over it, in closed form   (plant.py)
+            _sample, _record    the output samples inside it
+            _end_of_interval    the state at its end, a diode turned off
+
+The stages are inlined into one compiled loop (``jit_inline``) and pass scalars and
+tuples (phase quantities as triples), never arrays: an array handed to an inlined stage
+inside the loop costs an atomic reference count each time.  Where branches meet, the
+currents, shapes and voltages are scalars, not triples: the order in which LLVM receives
+a triple's elements decides which products it fuses into FMAs, and the scalars keep the
+results identical to the bit with the kernel this one was restructured from.  The
+measurements behind these choices are in ``benchmarks/README.md``.
+
+Everything comes in as flat float arrays with the named indices below, so the kernel is
 one compiled function for every scheme and fidelity.  :mod:`bldc_course.simulate` builds
 them from the dataclasses; use that, not this module, from notebooks.
 """
@@ -20,24 +38,44 @@ them from the dataclasses; use that, not this module, from notebooks.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numba
-import numpy as np
 
 from . import control as ctl
 from ._jit import jit, jit_inline, jit_parallel
-from .inverter import _ONE_THIRD, PH_AVG, PH_OFF, PH_ON, six_step_legs, solve_legs, svpwm_duties
-from .plant import diode_zero_time as _diode_zero_time
+from .inverter import (
+    _ONE_THIRD,
+    PH_OFF,
+    diode_off,
+    shift_emf,
+    six_step_legs,
+    six_step_schedule,
+    solve_legs,
+    star_point_driven,
+    svpwm_duties,
+    svpwm_edges,
+    svpwm_sub_period,
+    terminal_voltages,
+)
 from .plant import (
+    advance,
+    currents_at,
+    diode_zero_time,
     emf_shape,
     hall_count,
+    interval_integrals,
+    mechanics,
+    one_minus_exp,
     sector_of_count,
     sector_start,
+    time_to_turn,
     trap_in_sector,
 )
-from .plant import mechanics as _mech
-from .plant import one_minus_exp as _one_minus_exp
-from .plant import time_to_turn as _hall_time
+
+# the series' names in this module before they moved to plant.py (tests import them)
+_one_minus_exp = one_minus_exp
+_diode_zero_time = diode_zero_time
 
 # ---- parameter vector P -------------------------------------------------------------
 P_R, P_LS, P_KE, P_J, P_B, P_P, P_VDC, P_T = 0, 1, 2, 3, 4, 5, 6, 7
@@ -49,13 +87,8 @@ N_P = 21
 SCHEME_SIX_STEP, SCHEME_FOC = 0, 1
 
 #: A first pass whose uncorrected solve puts a diode's zero below this fraction of the
-#: interval skips the freeze-speed correction (see ``_pass_py``). Between it and 1/2 the
-#: correction can carry the zero past h/2, where no second pass follows: at 1/2, duty
-#: 0.15 and no load, the peak current came out 2.9 % low against a 3.125 us reference
-#: (0.27 % with the correction always made). 0.35 is the largest of 0.25, 0.35, 0.45 and
-#: 0.5 at which a 32-run study (duties 0.15-1, loads 0-0.05 N m, against 3.125 us)
-#: matched the always-corrected kernel: speed, peak current and ripple within 0.138,
-#: 0.90 and 0.47 % RMS, as before.
+#: interval skips the freeze-speed correction (see ``_pass_py``): the kernel passes again
+#: over the shorter interval. Chosen by a refinement study (``benchmarks/README.md``).
 _EARLY_CUT = 0.35
 
 # ---- output channels, sampled every dt_out ------------------------------------------
@@ -76,67 +109,117 @@ N_S = 8
 E_DC, E_CU, E_FR, E_LOAD, E_KIN0, E_KIN1, E_MAG0, E_MAG1, E_AIR = 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_E = 9
 
+#: The run's constants, read from ``P`` once (SI units; ``inv_*`` are reciprocals, so
+#: the loop multiplies instead of dividing). ``hall_events``: Hall edges cut intervals
+#: (six-step, or the Hall speed sensor); ``six_trap``: six-step on a trapezoidal motor
+#: (shapes linear inside a sector); ``freeze_win``: FOC switching without Hall events,
+#: the back-EMF frozen once per window of ``t_win = T / n_win <= dt_max``; ``freeze``
+#: the constants of ``_pass_py``.
+Run = namedtuple(
+    "Run",
+    "R Ls ke J B p Vdc T shape dtmax dtcorr tres locked tstat dtout scheme fid tau lam "
+    "beta inv_R inv_J inv_p inv_den i_diverge w_diverge n_win t_win inv_t_win "
+    "hall_events six_trap freeze_win freeze",
+)
+
+#: Six-step's leg state: commands ``c`` (1 driven) and voltages ``cv`` (V) of the legs,
+#: the Hall count ``m`` and sector they were set for, the sub-period's phase
+#: (``PH_ON``/``PH_OFF``/``PH_AVG``), the phase they were set for (-1: set them again)
+#: and the duty (-). FOC's ``cv`` are the sub-period's leg voltages.
+Legs = namedtuple("Legs", "c cv m sector phase phase_set duty")
+
+#: Running sums of one candidate: energies over the run (J) and integrals over the
+#: statistics window (``w_int`` rad, ``te_int`` N m s, ``te2_int`` N^2 m^2 s, ``t_win``
+#: s), the peak current (A) and the number of intervals.
+Sums = namedtuple("Sums", "dc cu air fr load w_int te_int te2_int t_win i_peak n_int")
+
 
 @jit_inline
-def _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau, hnew, ev, evx):
+def _constants(P, sensor):
+    """The :data:`Run` constants of the parameter vector ``P`` and the controller's
+    ``sensor`` settings (:func:`~bldc_course.control.sensors`)."""
+    R = P[P_R]
+    Ls = P[P_LS]
+    ke = P[P_KE]
+    J = P[P_J]
+    B = P[P_B]
+    p = P[P_P]
+    Vdc = P[P_VDC]
+    T = P[P_T]
+    dtmax = P[P_DTMAX]
+    dtcorr = P[P_DTCORR]
+    scheme = int(P[P_SCHEME])
+    shape = int(P[P_SHAPE])
+    fid = int(P[P_FID])
+    tau = Ls / R
+    lam = 1.0 / tau
+    beta = B / J
+    inv_R = 1.0 / R
+    inv_J = 1.0 / J
+    n_win = max(1, int(math.ceil(T / dtmax - 1e-9)))
+    t_win = T / n_win
+    # (flags as names: a call this long with an inline condition does not compile)
+    locked = P[P_LOCKED] > 0.5
+    hall_events = scheme == SCHEME_SIX_STEP or sensor[1] == 2
+    six_trap = scheme == SCHEME_SIX_STEP and shape == 0
+    freeze_win = scheme == SCHEME_FOC and fid == 0 and not hall_events
+    freeze = (p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)
+    return Run(
+        R, Ls, ke, J, B, p, Vdc, T, shape, dtmax, dtcorr, P[P_TRES], locked, P[P_TSTAT],
+        P[P_DTOUT], scheme, fid, tau, lam, beta, inv_R, inv_J, 1.0 / p, 1.0 / (beta - lam),
+        P[P_DIVERGE_I], P[P_DIVERGE_W], n_win, t_win, 1.0 / t_win, hall_events, six_trap,
+        freeze_win, freeze,
+    )  # fmt: skip
+
+
+@jit_inline
+def _diode_cut(d, i, u, inv_R, Eh, tau, hnew, ev, evx):
     """The first diode current to reach zero before ``hnew`` (s): ``(hnew, ev, evx)``
     cut to its zero time (event 1 on leg ``evx``), or as given when none does.
 
     ``d`` are the diode states of ``solve_legs``, ``i`` the start currents (A), ``u`` the
     driving voltages (V), ``Eh = exp(-h/tau)`` of the interval ``h`` the legs were solved
     for."""
-    for xx in range(3):
-        dx = d0 if xx == 0 else (d1 if xx == 1 else d2)
-        ix = i0 if xx == 0 else (i1 if xx == 1 else i2)
-        ux = u0 if xx == 0 else (u1 if xx == 1 else u2)
+    for x in range(3):
+        dx = d[0] if x == 0 else (d[1] if x == 1 else d[2])
+        ix = i[0] if x == 0 else (i[1] if x == 1 else i[2])
+        ux = u[0] if x == 0 else (u[1] if x == 1 else u[2])
         if dx != 0 and ix != 0.0:
             ax = ux * inv_R
-            # a diode current heading through zero within h (its value at h has the
-            # other sign): locate the zero exactly
+            # heading through zero within h (its value at h has the other sign)
             if ax * ix < 0.0 and (ax + (ix - ax) * Eh) * ix <= 0.0:
-                ts = _diode_zero_time(ix, ax, tau)
+                ts = diode_zero_time(ix, ax, tau)
                 if ts < hnew:
                     hnew = ts
                     ev = 1
-                    evx = xx
+                    evx = x
     return hnew, ev, evx
 
 
-def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
-             c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc):  # fmt: skip
-    """One pass over a proposed interval of length ``h`` (s) that is not FOC's window:
-    freeze the back-EMF, solve the legs, locate the first event.
+def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape, c, cv, i, locked,
+             ts_hall, ev, evx, kc):  # fmt: skip
+    """One pass over a proposed interval of length ``h`` (s): freeze the back-EMF, solve
+    the legs, locate the first event.
 
     The shapes are frozen at the predicted mid-interval angle and the back-EMF at the
-    predicted mid-interval speed, corrected on intervals over ``dtcorr`` (s); then the
-    legs are solved (:func:`~bldc_course.inverter.solve_legs`) and the first diode zero
-    or the Hall boundary (its time ``ts_hall`` (s) found before) inside ``h`` located.
-    ``h0`` and ``oneE0`` are the interval as first proposed and its ``1 - exp(-h0/tau)``.
-    ``ev``/``evx`` come in as the event that cut a first pass (0 / -1 on the first): it
-    stays the cause of the cut unless an earlier one appears.  ``kc`` holds the run's
-    constants ``(p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)`` (one argument
-    instead of nine: past 30 arguments Python passes them as ``*args``, which numba
-    cannot inline).
+    predicted mid-interval speed (``w`` rad/s, ``acc`` rad/s^2, ``th`` electrical rad at
+    the start), corrected on intervals over ``dtcorr`` (s) by the torque the interval
+    ends with; then the legs ``c``, ``cv`` are solved for the currents ``i``
+    (:func:`~bldc_course.inverter.solve_legs`) and the first diode zero or the Hall
+    boundary (its time ``ts_hall`` (s) found before) inside ``h`` located. ``h0`` and
+    ``oneE0`` are the interval as first proposed and its ``1 - exp(-h0/tau)``;
+    ``ev``/``evx`` the event that cut a first pass (0 / -1 on the first). ``kc`` holds
+    ``(p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)``.
 
-    Returns ``(fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
-    hnew, ev, evx, Eh)``: as ``solve_legs`` plus the shapes and back-EMF (V), the
-    interval up to the first event (s), the event (1 diode on leg ``evx``, 2 Hall) and
-    ``exp(-h/tau)`` when a diode conducts (-1 otherwise).
+    Returns ``(f, e, legs, hnew, ev, evx, Eh)``: the shapes (-) and back-EMF (V), the
+    solution ``(n, v, d, u, vn)`` of ``solve_legs``, the interval up to the first event
+    (s), the event (1 diode on leg ``evx``, 2 Hall) and ``exp(-h/tau)`` when a diode
+    conducts (-1 otherwise).
 
-    A first pass that an event cuts to below half of ``h`` returns before the correction:
-    the kernel passes again over the shorter interval, so the correction would be
-    wasted. About half of them were, on the long off-times of a hold where a diode
-    current dies early; skipping them took 8 % off the closed-loop six-step kernel and
-    4-5 % off the open loop's. The Hall time is known before the pass; a diode's zero is
-    located on the uncorrected solve, and trusted when it falls below
-    :data:`_EARLY_CUT` of ``h``.
-
-    One source, compiled twice: inlined into the kernel for the first pass, and called
-    for the second (after a cut to below half of ``h``: about one six-step interval in
-    five, mostly a floating phase's diode current dying early in the on-time). Written
-    as a loop of two passes, both in the kernel, it cost 4 % of six-step's time and 6 %
-    of the average fidelity's (the loop kept registers and the second copy live on every
-    interval).
+    A first pass cut to below half of ``h`` skips the correction: the kernel passes
+    again over the shorter interval (a diode's zero found on the uncorrected solve is
+    trusted below ``_EARLY_CUT h``). One source, compiled twice: inlined for the first
+    pass, called for the second.
     """
     p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta = kc
     wm = w + 0.5 * h * acc
@@ -145,92 +228,420 @@ def _pass_py(h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
         fa, fb, fc = trap_in_sector(thf, sec_m, sector)
     else:
         fa, fb, fc = emf_shape(thf, shape)
-    e0 = ke * wm * fa
-    e1 = ke * wm * fb
-    e2 = ke * wm * fc
-    n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn = solve_legs(
-        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, e0, e1, e2, Vdc
-    )
+    f = (fa, fb, fc)
+    e = (ke * wm * fa, ke * wm * fb, ke * wm * fc)
+    n, v, d, u, vn = solve_legs(c, cv, i, e, Vdc)
+    e0, e1, e2 = e
+    u0, u1, u2 = u
     hnew = h
     Eh = -1.0
-    diodes = d0 != 0 or d1 != 0 or d2 != 0
+    diodes = d[0] != 0 or d[1] != 0 or d[2] != 0
     corrected = h > dtcorr and not locked
     oE = oneE0  # 1 - exp(-h/tau), for the diodes' check and the correction
     if h != h0 and (diodes or corrected):
-        oE = _one_minus_exp(h * lam)
+        oE = one_minus_exp(h * lam)
     if diodes:
         Eh = 1.0 - oE
     if corrected and h == h0:
-        # first pass: an event in the first half of h makes the kernel pass again over
-        # the shorter interval, and the correction below would be wasted (a diode's zero
-        # from this uncorrected solve is trusted below _EARLY_CUT h)
+        # an event in the first half of h makes the kernel pass again
         if ts_hall < 0.5 * h:
             corrected = False
         elif diodes:
-            hd, evd, evxd = _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau,
-                                       h, ev, evx)  # fmt: skip
+            hd, evd, evxd = _diode_cut(d, i, u, inv_R, Eh, tau, h, ev, evx)
             if hd < _EARLY_CUT * h:
-                return (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1,
-                        u2, vn, hd, evd, evxd, Eh)  # fmt: skip
+                return f, e, (n, v, d, u, vn), hd, evd, evxd, Eh
     if corrected:
-        # corrected freeze speed: wm assumed the start acceleration all through h.  With
-        # the torque at the end of h from this solve and the acceleration taken linear in
-        # between, the mean speed is w + h (acc / 3 + acc_end / 6): wm moves by
-        # dw = h (acc_end - acc) / 6.  The legs stay those of this solve, for which u is
-        # affine in e, so the solve is updated instead of repeated (e_x += ke dw f_x,
-        # v_n -= ke dw mean f over the legs that conduct): u_x = v_x - v_n - e_x still
-        # holds, and with it the energy balance
-        fu = (fa * u0 + fb * u1 + fc * u2) * inv_R
-        dte = ke * oE * (fu - (fa * i0 + fb * i1 + fc * i2))
+        # the mean speed over h with the acceleration taken linear from acc to its value
+        # at the end of this solve is w + h (acc / 3 + acc_end / 6): the freeze speed
+        # moves by h (acc_end - acc) / 6, on the legs of this solve
+        fu = (f[0] * u[0] + f[1] * u[1] + f[2] * u[2]) * inv_R
+        dte = ke * oE * (fu - (f[0] * i[0] + f[1] * i[1] + f[2] * i[2]))
         dke = ke * h * (dte * inv_J - beta * h * acc) * (1.0 / 6.0)
-        e0 += dke * fa
-        e1 += dke * fb
-        e2 += dke * fc
-        nn = n0 + n1 + n2
-        if nn > 0:
-            fm = (n0 * fa + n1 * fb + n2 * fc) * (
-                1.0 if nn == 1 else (0.5 if nn == 2 else _ONE_THIRD)
-            )
-            vn -= dke * fm
-            u0 -= n0 * dke * (fa - fm)
-            u1 -= n1 * dke * (fb - fm)
-            u2 -= n2 * dke * (fc - fm)
+        e, u, vn = shift_emf(n, (e0, e1, e2), (u0, u1, u2), vn, f, dke)
+        e0, e1, e2 = e
+        u0, u1, u2 = u
+    e = (e0, e1, e2)
+    u = (u0, u1, u2)
     if diodes:
-        hnew, ev, evx = _diode_cut(d0, d1, d2, i0, i1, i2, u0, u1, u2, inv_R, Eh, tau,
-                                   hnew, ev, evx)  # fmt: skip
+        hnew, ev, evx = _diode_cut(d, i, u, inv_R, Eh, tau, hnew, ev, evx)
     if ts_hall < hnew:
         hnew = ts_hall
         ev = 2
         evx = -1
-    return (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
-            hnew, ev, evx, Eh)  # fmt: skip
+    return f, e, (n, v, d, u, vn), hnew, ev, evx, Eh
 
 
 _interval_pass = jit_inline(_pass_py)
 _interval_pass_again = jit(_pass_py)
 
 
-@jit
-def _record(out, n, i0, i1, i2, w, th, te, binte, binte2, dtout, va, vb, vc, p, cs):
-    """Write output sample n (instantaneous values, bin means over the last dt_out).
+@jit_inline
+def _hall_boundary(rc, th, w, acc, m0, direction, h):
+    """The next Hall boundary (electrical rad) in the direction of motion and the time
+    (s) to reach it; inf when it lies beyond ``h (|p w| + |p acc| h / 2)``, the angle
+    turned in ``h`` (s) at most."""
+    if direction > 0.0:
+        thb = sector_start(m0 + 1.0)
+        dist = thb - th
+    else:
+        thb = sector_start(m0)
+        dist = th - thb
+    pw = rc.p * w * direction
+    pa = rc.p * acc * direction
+    if h * (abs(pw) + 0.5 * abs(pa) * h) >= dist:
+        return thb, time_to_turn(dist, pw, pa)
+    return thb, math.inf
 
-    d/q currents and the Hall sector are computed from these after the run.
+
+@jit_inline
+def _window_emf(rc, k, t, w, th, acc, win):
+    """FOC's back-EMF over its window (one per ``t_win`` of period ``k``), frozen at the
+    window's predicted middle from the speed ``w`` (rad/s), angle ``th`` (rad) and
+    acceleration ``acc`` (rad/s^2) at ``t`` (s): ``(window, f, e, mean e)``, kept while
+    ``t`` stays in window ``win[0]``."""
+    T = rc.T
+    wj = int(math.floor((t - k * T) * rc.inv_t_win + 1e-6))
+    if wj == win[0]:
+        return win
+    sm = k * T + (wj + 0.5) * rc.t_win - t
+    wm = w + sm * acc
+    f = emf_shape(th + rc.p * sm * (w + 0.5 * sm * acc), rc.shape)
+    e = (rc.ke * wm * f[0], rc.ke * wm * f[1], rc.ke * wm * f[2])
+    return wj, f, e, (e[0] + e[1] + e[2]) * _ONE_THIRD
+
+
+@jit_inline
+def _propose(rc, t, t_end, w, th, acc, legs):
+    """The next interval as first proposed: ``h`` up to ``dt_max`` and the sub-period's
+    end ``t_end`` (s), the direction of motion, ``1 - exp(-h/tau)``, the Hall count; and
+    six-step's legs, set again only at a commutation, a new duty or a new sub-period.
+    Returns ``(h, direction, oneE, m, legs)``."""
+    h = min(t_end - t, rc.dtmax)
+    direction = 0.0
+    if w > 0.0 or (w == 0.0 and acc > 0.0):
+        direction = 1.0
+    elif w < 0.0 or (w == 0.0 and acc < 0.0):
+        direction = -1.0
+    # the diode check and the advance share it (an event cut recomputes it)
+    oneE0 = one_minus_exp(h * rc.lam)
+    m0 = hall_count(th, direction) if rc.hall_events else 0.0
+    c, cv, m, sector, phase, phase_set, duty = legs
+    if rc.scheme == SCHEME_SIX_STEP:
+        if m0 != m:
+            m = m0
+            sector = sector_of_count(m0)
+            phase_set = -1
+        if phase != phase_set:
+            phase_set = phase
+            c, cv = six_step_legs(sector, duty, phase, rc.Vdc)
+    return h, direction, oneE0, m0, Legs(c, cv, m, sector, phase, phase_set, duty)
+
+
+@jit_inline
+def _freeze(rc, t, t_end, h0, oneE0, i, w, th, acc, m0, direction, legs, win):
+    """The back-EMF frozen over the interval proposed from ``t`` (s), the legs solved for
+    it, the interval cut at its first event.
+
+    FOC's window: every leg driven, no events, the window's back-EMF. Otherwise the
+    passes of ``_pass_py``: a second one over an interval cut to below half of ``h0``.
+    Returns ``(h, f, e, n, v, u, vn, ev, evx, Eh, hE, thb, direction)``: the interval
+    (s), shapes (-), back-EMF, legs and star point (V) as ``solve_legs``, the event (1
+    diode on leg ``evx``, 2 Hall boundary ``thb``), ``exp(-hE/tau)`` of the last pass's
+    interval ``hE`` when a diode conducts (-1 otherwise), the direction of motion.
     """
-    out[CH_IA, n] = i0
-    out[CH_IB, n] = i1
-    out[CH_IC, n] = i2
+    h = h0
+    ev = 0
+    evx = -1
+    thb = 0.0
+    Eh = -1.0
+    hE = 0.0
+    if rc.freeze_win:
+        h = t_end - t
+        fa, fb, fc = win[1]
+        e0, e1, e2 = win[2]
+        n0 = n1 = n2 = 1
+        v0, v1, v2 = legs.cv
+        vn = star_point_driven((v0, v1, v2), win[3])
+        u0 = v0 - vn - e0
+        u1 = v1 - vn - e1
+        u2 = v2 - vn - e2
+    else:
+        # the next Hall boundary, found before the passes (neither changes it)
+        ts_hall = math.inf
+        if rc.hall_events and direction != 0.0 and not rc.locked:
+            thb, ts_hall = _hall_boundary(rc, th, w, acc, m0, direction, h)
+        f, e, legsol, hnew, ev, evx, Eh = _interval_pass(
+            h, h0, oneE0, w, acc, th, rc.six_trap, legs.m, legs.sector, rc.shape, legs.c,
+            legs.cv, i, rc.locked, ts_hall, ev, evx, rc.freeze,
+        )  # fmt: skip
+        hE = h
+        if hnew < 0.5 * h:
+            # freeze again for the shorter interval (a called function: its code stays off
+            # the registers of the first pass)
+            hE = hnew
+            f, e, legsol, hnew, ev, evx, Eh = _interval_pass_again(
+                hnew, h0, oneE0, w, acc, th, rc.six_trap, legs.m, legs.sector, rc.shape,
+                legs.c, legs.cv, i, rc.locked, ts_hall, ev, evx, rc.freeze,
+            )  # fmt: skip
+        fa, fb, fc = f
+        e0, e1, e2 = e
+        (n0, n1, n2), (v0, v1, v2), d, (u0, u1, u2), vn = legsol
+        h = hnew
+    if h < rc.tres:
+        h = rc.tres
+    return (h, (fa, fb, fc), (e0, e1, e2), (n0, n1, n2), (v0, v1, v2), (u0, u1, u2), vn, ev,
+            evx, Eh, hE, thb, direction)  # fmt: skip
+
+
+@jit_inline
+def _decay(rc, h, h0, oneE0, Eh, hE):
+    """``(1 - exp(-h/tau), exp(-h/tau))`` of the interval, reusing the proposal's or the
+    pass's when ``h`` is theirs."""
+    if h == h0:
+        return oneE0, 1.0 - oneE0
+    if Eh >= 0.0 and h == hE and h * rc.lam > 1e-3:
+        return 1.0 - Eh, Eh
+    oneE = one_minus_exp(h * rc.lam)
+    return oneE, 1.0 - oneE
+
+
+@jit_inline
+def _advance(rc, h0, oneE0, frozen, i, w, th, TLk, sums):
+    """The plant over the interval of :func:`_freeze`, in closed form
+    (:func:`~bldc_course.plant.advance`), and its energies added to ``sums``.
+
+    ``h0``, ``oneE0`` the interval as proposed (:func:`_propose`); ``i``, ``w``, ``th``
+    the currents (A), speed (rad/s) and electrical angle (rad) at its start; ``TLk`` the
+    load (N m). Returns ``(sums, interval, event)``: ``interval = (h, E, th, w, sol,
+    vterm, teint, te2int)`` for :func:`_sample` and :func:`_end_of_interval`, ``event
+    = (ev, evx, thb, direction)``.
+    """
+    h, f, e, n, v, u, vn, ev, evx, Eh, hE, thb, direction = frozen
+    oneE, E = _decay(rc, h, h0, oneE0, Eh, hE)
+    m = (rc.ke, rc.inv_R, rc.inv_J, rc.beta, rc.lam, rc.inv_den, rc.locked)
+    sol = advance(i, w, u, f, TLk, h, E, m)
+    a, b, ti, dT, A0, C0, w1, wint = sol
+    q, cu, teint, te2int = interval_integrals(a, b, ti, dT, h, rc.tau, oneE, oneE * (1.0 + E))
+    fr = sums.fr
+    load = sums.load
+    if not rc.locked:
+        # friction: integral of w^2 with w taken linear over the interval
+        fr += rc.B * h * _ONE_THIRD * (w * w + w * w1 + w1 * w1)
+        load += TLk * wint
+    s = sums
+    sums = Sums(
+        s.dc + (v[0] * q[0] + v[1] * q[1] + v[2] * q[2]),  # v = 0 on a leg without current
+        s.cu + rc.R * cu,
+        s.air + (e[0] * q[0] + e[1] * q[1] + e[2] * q[2]),
+        fr, load, s.w_int, s.te_int, s.te2_int, s.t_win, s.i_peak, s.n_int,
+    )  # fmt: skip
+    interval = (h, E, th, w, sol, terminal_voltages(n, v, e, vn), teint, te2int)
+    return sums, interval, (ev, evx, thb, direction)
+
+
+@jit_inline
+def _bin_add(bins, ti, dT, tau, ds, E0, E1):
+    """The torque bin integrals ``(integral Te, integral Te^2)`` plus a stretch of ``ds``
+    (s) from ``E0`` to ``E1 = exp(-s/tau)`` of ``Te = ti + dT exp(-s/tau)``."""
+    te = ti * ds + dT * tau * (E0 - E1)
+    te2 = ti * ti * ds + 2.0 * ti * dT * tau * (E0 - E1) + dT * dT * 0.5 * tau * (E0 * E0 - E1 * E1)
+    return bins[0] + te, bins[1] + te2
+
+
+@jit_inline
+def _sample(rc, t, n, s_prev, E_prev, bins, interval):
+    """Output sample ``n`` (at ``n dt_out``) inside the interval from ``t`` (s).
+
+    ``interval`` comes from :func:`_advance`; ``s_prev``, ``E_prev`` are the last
+    sample's time in it (s) and decay, ``bins`` the torque bin integrals since. Returns
+    ``(s, E_s, bins, values)`` with the values :func:`_record` writes.
+    """
+    h, E, th, w, sol, vterm, teint, te2int = interval
+    a, b, ti, dT, A0, C0, w1, wint = sol
+    s = min(max(n * rc.dtout - t, 0.0), h)
+    wsmp = w1
+    wis = wint
+    if s >= h - 0.5 * rc.tres:
+        # on the interval's end (to within t_res), where most samples fall: known
+        s = h
+        Es = E
+    else:
+        Es = 1.0 - one_minus_exp(s * rc.lam)
+        if not rc.locked:
+            wsmp, wis = mechanics(w, s, rc.beta, rc.lam, rc.inv_den, A0, C0, Es)
+    bins = _bin_add(bins, ti, dT, rc.tau, s - s_prev, E_prev, Es)
+    values = (currents_at(a, b, Es), wsmp, (th + rc.p * wis) * rc.inv_p, ti + dT * Es,
+              bins[0] / rc.dtout, bins[1] / rc.dtout, vterm)  # fmt: skip
+    return s, Es, bins, values
+
+
+@jit_inline
+def _bins_to_end(rc, bins, s_prev, E_prev, interval):
+    """The torque bins carried on from the last sample at ``s_prev`` (s; 0: none in the
+    interval, which the bins then get whole) to the end of the interval."""
+    h, E, th, w, sol, vterm, teint, te2int = interval
+    if s_prev == 0.0:
+        return bins[0] + teint, bins[1] + te2int
+    return _bin_add(bins, sol[2], sol[3], rc.tau, h - s_prev, E_prev, E)
+
+
+@jit_inline
+def _record(out, n, values, cs):
+    """Write output sample ``n``: ``values = (i, w, theta_m, te, tm, tm2, v)``, the
+    state, the torque's bin mean ``tm`` (N m) and mean square ``tm2`` over the last
+    dt_out, the terminal voltages ``v`` (V); the references and the command from the
+    controller state ``cs``. (d/q currents and the Hall sector are computed after the
+    run.) Straight-line code: the compiler drops the reference count of ``out``."""
+    i, w, theta_m, te, tm, tm2, v = values
+    out[CH_IA, n] = i[0]
+    out[CH_IB, n] = i[1]
+    out[CH_IC, n] = i[2]
     out[CH_W, n] = w
-    out[CH_TH, n] = th / p
+    out[CH_TH, n] = theta_m
     out[CH_TE, n] = te
-    out[CH_TEM, n] = binte / dtout
-    out[CH_TE2, n] = binte2 / dtout
-    out[CH_VA, n] = va
-    out[CH_VB, n] = vb
-    out[CH_VC, n] = vc
-    out[CH_REF, n] = cs[8]
-    out[CH_WREF, n] = cs[6]
-    out[CH_CMD, n] = cs[9]
-    out[CH_IQREF, n] = cs[7]
+    out[CH_TEM, n] = tm
+    # the closed-form bin integral of Te^2 can round below (bin mean)^2 when the torque
+    # is ~0 (differences of ~1e-20): no bin has a negative variance (NaN stays NaN)
+    out[CH_TE2, n] = tm * tm if (tm2 < tm * tm or tm != tm) else tm2
+    out[CH_VA, n] = v[0]
+    out[CH_VB, n] = v[1]
+    out[CH_VC, n] = v[2]
+    out[CH_REF, n] = cs[ctl.S_THETA_REF]
+    out[CH_WREF, n] = cs[ctl.S_W_REF]
+    out[CH_CMD, n] = cs[ctl.S_COMMAND]
+    out[CH_IQREF, n] = cs[ctl.S_U_SPD]
+
+
+@jit_inline
+def _end_of_interval(rc, t, TLk, acc, interval, event, edges, sums):
+    """The state at the end of the interval from ``t`` (s) of :func:`_advance`: the
+    currents (a diode current that reached zero made exactly zero), speed, angle
+    (snapped onto a Hall boundary that ended it) and the acceleration predictor; the
+    Hall edges the controller sees; the window's statistics. Returns ``(t + h, i, w, th,
+    acc, edges, sums)``."""
+    h, E, th, w, sol, vterm, teint, te2int = interval
+    a, b, ti, dT, A0, C0, w1, wint = sol
+    ev, evx, thb, direction = event
+    i0, i1, i2 = currents_at(a, b, E)
+    if ev == 1:  # a diode current reached zero
+        i0, i1, i2 = diode_off((i0, i1, i2), evx)
+    w = w1
+    th = th + rc.p * wint
+    if not rc.locked:
+        acc = (ti + dT * E - rc.B * w - TLk) * rc.inv_J
+    if ev == 2:
+        if abs(th - thb) < 1e-6:
+            # located by a quadratic predictor: snap onto the sector boundary
+            th = thb + 1e-9 * direction
+        edges = (t + h, edges[0], direction)
+    s = sums
+    w_int, te_int, te2_int, t_win, i_peak = s.w_int, s.te_int, s.te2_int, s.t_win, s.i_peak
+    if t >= rc.tstat - 0.5 * rc.tres:
+        w_int += wint
+        te_int += teint
+        te2_int += te2int
+        t_win += h
+        i_peak = max(i_peak, max(abs(i0), max(abs(i1), abs(i2))))
+    sums = Sums(s.dc, s.cu, s.air, s.fr, s.load, w_int, te_int, te2_int, t_win, i_peak,
+                s.n_int + 1.0)  # fmt: skip
+    return t + h, (i0, i1, i2), w, th, acc, edges, sums
+
+
+@jit_inline
+def _pwm_schedule(rc, cmd):
+    """The PWM period of command ``cmd``: six-step's clipped duty and sub-periods
+    (:func:`~bldc_course.inverter.six_step_schedule`), or the leg duties and edges of
+    three-leg modulation (:func:`~bldc_course.inverter.svpwm_edges`)."""
+    if rc.scheme == SCHEME_SIX_STEP:
+        duty = min(1.0, max(-1.0, cmd[0]))
+        n, ends, phases = six_step_schedule(duty, rc.T, rc.tres, rc.fid == 1)
+        return duty, n, ends, phases, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    d = svpwm_duties(cmd[0], cmd[1], cmd[2], rc.Vdc)
+    return 0.0, 0, (0.0, 0.0), (PH_OFF, PH_OFF), d, svpwm_edges(d, rc.T)
+
+
+@jit_inline
+def _next_sub_period(rc, sched, it):
+    """The next sub-period of the PWM period ``sched`` (:func:`_pwm_schedule`):
+    ``(found, end, phase, cv, it)``, its end (s from the period's start), six-step's
+    leg phase, three-leg modulation's leg voltages (V); ``it`` the position in the
+    period, ``(0, 1, 0.0)`` at its start."""
+    duty, n, ends, phases, d, edges = sched
+    j = it[0]
+    if rc.scheme == SCHEME_SIX_STEP:
+        if j >= n:
+            return False, rc.T, PH_OFF, (0.0, 0.0, 0.0), it
+        return True, ends[j], phases[j], (0.0, 0.0, 0.0), (j + 1, 0, 0.0)
+    if rc.fid == 1:  # average: the duty-averaged voltages over the period
+        cv = (d[0] * rc.Vdc, d[1] * rc.Vdc, d[2] * rc.Vdc)
+        return j == 0, rc.T, PH_OFF, cv, (1, 0, 0.0)
+    found, end, cv, it = svpwm_sub_period(edges, d, rc.Vdc, rc.T, rc.tres, rc.n_win, rc.t_win,
+                                          it)  # fmt: skip
+    return found, end, PH_OFF, cv, it
+
+
+@jit_inline
+def _sub_period_legs(rc, legs, phase, cv, duty):
+    """The :data:`Legs` for a new sub-period: six-step's ``phase`` and ``duty`` (its legs
+    are set on the next interval), FOC's leg voltages ``cv`` (V)."""
+    if rc.scheme == SCHEME_FOC:
+        return Legs(legs.c, cv, legs.m, legs.sector, phase, legs.phase_set, duty)
+    return Legs(legs.c, legs.cv, legs.m, legs.sector, phase, legs.phase_set, duty)
+
+
+@jit_inline
+def _start(rc, P, c, g, sensor, TL, ref, out):
+    """The state at t = 0: speed (rad/s) and electrical angle (rad) from ``P``, the
+    currents zero; the controller state with open loop's command, which applies from
+    the first period (closed loop: zero in period 0); output sample 0 on the reference
+    the run starts on; the acceleration predictor (rad/s^2) and the load (N m).
+    Returns ``(w, th, acc, TL_0, cs, cmd)``."""
+    i = (0.0, 0.0, 0.0)
+    w = P[P_W0]
+    th = P[P_TH0] * rc.p
+    cs = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    cmd = (0.0, 0.0, 0.0)
+    if c[ctl.C_MODE] < 0.5:
+        thm = ctl.encoder_angle(th / rc.p, sensor[0])
+        cs, cmd = ctl.step(cs, c, rc.scheme, rc.T, rc.p, g, i, w, th, thm, ref[0], 0)
+    _record(out, 0, (i, w, th / rc.p, 0.0, 0.0, 0.0, (0.0, 0.0, 0.0)), cs)
+    TLk = 0.0
+    if TL.shape[0] > 0:
+        out[CH_REF, 0] = ref[0]
+        TLk = TL[0]
+    acc = 0.0
+    if not rc.locked:
+        f0 = emf_shape(th, rc.shape)
+        acc = (rc.ke * (f0[0] * i[0] + f0[1] * i[1] + f0[2] * i[2]) - rc.B * w - TLk) * rc.inv_J
+    return w, th, acc, TLk, cs, cmd
+
+
+@jit_inline
+def _finish(out, nout, en, st, rc, sums, fail, t_fail, w0, w, i):
+    """Hold the last sample to the end (a failed run: every array stays finite) and write
+    the energies and statistics."""
+    if nout > 0:
+        for ch in range(N_CH):
+            for n in range(nout, out.shape[1]):
+                out[ch, n] = out[ch, nout - 1]
+    for k in range(N_E):
+        en[k] = 0.0
+    en[E_KIN0] = 0.5 * rc.J * w0 * w0
+    en[E_DC] = sums.dc
+    en[E_CU] = sums.cu
+    en[E_AIR] = sums.air
+    en[E_FR] = sums.fr
+    en[E_LOAD] = sums.load
+    en[E_KIN1] = 0.5 * rc.J * w * w
+    en[E_MAG1] = 0.5 * rc.Ls * (i[0] * i[0] + i[1] * i[1] + i[2] * i[2])
+    st[S_WINT] = sums.w_int
+    st[S_TEINT] = sums.te_int
+    st[S_TE2INT] = sums.te2_int
+    st[S_TWIN] = sums.t_win
+    st[S_IPEAK] = sums.i_peak
+    st[S_NINT] = sums.n_int
+    st[S_FAIL] = 1.0 if fail else 0.0
+    st[S_TFAIL] = t_fail
 
 
 @jit
@@ -241,17 +652,14 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     ----------
     P : float64[N_P]
         Motor, drive and kernel settings (indices ``P_*``).
-    cpar : float64[:]
+    cpar : float64[N_CPAR]
         Controller settings shared by the batch (see :mod:`bldc_course.control`).
     gains : float64[:]
         This candidate's gains / open-loop command.
-    TL : float64[n_periods]
-        Load torque per control period (N m).
-    ref : float64[n_periods]
-        Position reference per control period (mechanical rad).
+    TL, ref : float64[n_periods]
+        Load torque (N m) and position reference (mechanical rad) per control period.
     out : float64[N_CH, n_out]
-        Output samples at times ``n * P[P_DTOUT]``, written in place, one row per channel
-        (each series is then a contiguous array for the numpy code that reads it).
+        Output samples at times ``n * P[P_DTOUT]``, written in place, one row per channel.
     en : float64[N_E], st : float64[N_S]
         Energies and statistics, written in place.
 
@@ -259,534 +667,75 @@ def run_one(P, cpar, gains, TL, ref, out, en, st):
     -------
     int
         Number of output samples written before the end (or a divergence).
-
-    Notes
-    -----
-    Three nested loops: control periods, the PWM sub-periods of one period (fixed switch
-    state), and the intervals between events inside a sub-period.  They are written out in
-    one function on purpose: numba reference-counts every array passed to a call, and on
-    this hot path that cost more than the interval arithmetic.  The interval loop works on
-    scalars only.
     """
-    R = P[P_R]
-    Ls = P[P_LS]
-    ke = P[P_KE]
-    J = P[P_J]
-    B = P[P_B]
-    p = P[P_P]
-    Vdc = P[P_VDC]
-    T = P[P_T]
-    shape = int(P[P_SHAPE])
-    dtmax = P[P_DTMAX]
-    dtcorr = P[P_DTCORR]
-    tres = P[P_TRES]
-    locked = P[P_LOCKED] > 0.5
-    tstat = P[P_TSTAT]
-    dtout = P[P_DTOUT]
-    scheme = int(P[P_SCHEME])
-    fid = int(P[P_FID])
-    tau = Ls / R
-    lam = 1.0 / tau
-    beta = B / J
-    # reciprocals once: without fast-math every x / R stays a division (~14 cycles, few per
-    # cycle); multiplying by these took ~10 % off an interval
-    inv_R = 1.0 / R
-    inv_J = 1.0 / J
-    inv_p = 1.0 / p
-    inv_den = 1.0 / (beta - lam)
-    nmax = out.shape[1]
-    kc = (p, ke, Vdc, dtcorr, lam, tau, inv_R, inv_J, beta)  # for _interval_pass
-    # state: phase currents (A), speed (rad/s), electrical angle (rad), time (s)
-    i0 = 0.0
-    i1 = 0.0
-    i2 = 0.0
-    w = P[P_W0]
-    th = P[P_TH0] * p
-    t = 0.0
-    binacc = np.zeros(2)
-    cmd = np.zeros(3)
-    cmd_next = np.zeros(3)
-    duties = np.zeros(3)
-    # the PWM schedule of one period: up to 7 sub-periods with a fixed switch state
-    # FOC freezes the back-EMF once per window of T/m <= dt_max (window edges are extra
-    # breakpoints of the schedule)
-    m_win = max(1, int(math.ceil(T / dtmax - 1e-9)))
-    t_win = T / m_win
-    inv_t_win = 1.0 / t_win
-    sub_end = np.zeros(8 + m_win)
-    sub_phase = np.zeros(8 + m_win, dtype=np.int64)
-    sub_cv = np.zeros((8 + m_win, 3))
-    edges = np.zeros(8 + m_win)
-    nper = TL.shape[0]
-    for k in range(N_E):
-        en[k] = 0.0
-    for k in range(N_S):
-        st[k] = 0.0
-    en[E_KIN0] = 0.5 * J * w * w
-    # energy and statistics accumulators live in registers; written out at the end
-    acc_dc = 0.0
-    acc_cu = 0.0
-    acc_air = 0.0
-    acc_fr = 0.0
-    acc_load = 0.0
-    acc_wint = 0.0
-    acc_teint = 0.0
-    acc_te2int = 0.0
-    acc_twin = 0.0
-    acc_ipeak = 0.0
-    acc_nint = 0.0
-    acc_fail = 0.0
-    acc_tfail = 0.0
-    # controller settings and state as tuples: a control step then moves no arrays
-    c = (
-        cpar[0], cpar[1], cpar[2], cpar[3], cpar[4], cpar[5], cpar[6], cpar[7],
-        cpar[8], cpar[9], cpar[10], cpar[11], cpar[12], cpar[13], cpar[14],
-    )  # fmt: skip
-    g0 = gains[0]
-    g1 = gains[1] if gains.shape[0] > 1 else 0.0
-    g2 = gains[2] if gains.shape[0] > 2 else 0.0
-    cs = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    # sensors: encoder quantum (rad, 0 ideal), speed from encoder differences or Hall edges
-    enc_bits = int(c[ctl.C_ENC_BITS])
-    q_enc = 2.0 * math.pi / 2.0**enc_bits if enc_bits > 0 else 0.0
-    speed_sensor = int(c[ctl.C_SPEED_SENSOR])
-    tf_w = c[ctl.C_TF_SPEED]
-    hall_events = scheme == SCHEME_SIX_STEP or speed_sensor == 2
-    six_trap = scheme == SCHEME_SIX_STEP and shape == 0
-    w_meas = w
-    thq_prev = th / p
-    t_edge = -1.0
-    t_edge_prev = -1.0
-    edge_dir = 0.0
-    thm = th / p
-    if q_enc > 0.0:
-        thm = math.floor(thm / q_enc + 0.5) * q_enc
-    # six-step open loop: one fixed duty for the whole run, so the controller is not
-    # sampled per period (FOC's open-loop voltages turn with the rotor and are)
-    fixed_cmd = c[ctl.C_MODE] < 0.5 and scheme == SCHEME_SIX_STEP
-    if c[ctl.C_MODE] < 0.5:
-        # open loop: the fixed command applies from the first period
-        cs, cmd[0], cmd[1], cmd[2] = ctl.step(
-            cs, c, scheme, T, p, g0, g1, g2, 0.0, 0.0, 0.0, w, th, thm, ref[0], 0
-        )
-        for j in range(3):
-            cmd_next[j] = cmd[j]
-    # closed loop: nothing has been computed before the first sample, the command of
-    # period 0 is zero; the reference is the one the run starts on (each later sample
-    # shows the reference of the last control instant before it)
-    _record(out, 0, 0.0, 0.0, 0.0, w, th, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, p, cs)
-    if nper > 0:
-        out[CH_REF, 0] = ref[0]
-    # acceleration predictor (rad/s^2) for the freeze of the next interval and the Hall
-    # time: from the state at t = 0, then from the end of each interval
-    TLk = TL[0] if nper > 0 else 0.0
-    acc = 0.0
-    if not locked:
-        f0a, f0b, f0c = emf_shape(th, shape)
-        acc = (ke * (f0a * i0 + f0b * i1 + f0c * i2) - B * w - TLk) * inv_J
+    c = ctl.settings(cpar)
+    sensor = ctl.sensors(c)
+    rc = _constants(P, sensor)
+    g = (gains[0], gains[1] if gains.shape[0] > 1 else 0.0, gains[2] if gains.shape[0] > 2 else 0.0)
+    w, th, acc, TLk, cs, cmd = _start(rc, P, c, g, sensor, TL, ref, out)
+    i0 = i1 = i2 = 0.0  # phase currents (A)
+    sens = (w, th / rc.p)  # measured speed (rad/s), last encoder reading (rad)
+    edges = (-1.0, -1.0, 0.0)  # the last two Hall edges (s) and the direction
+    legs = Legs((1, 1, 1), (0.0, 0.0, 0.0), math.nan, 0, PH_OFF, -1, 0.0)
+    sums = Sums(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    bins = (0.0, 0.0)  # torque bin integrals since the last sample
     nout = 1
-    c0 = 1
-    c1 = 1
-    c2 = 1
-    sec_m = math.nan  # Hall sector count the six-step legs were set for
-    sector = 0
-    legs_phase = -1
-    cv0 = 0.0
-    cv1 = 0.0
-    cv2 = 0.0
-    for k in range(nper):
-        t = k * T
-        # sample the plant and the reference at the start of period k; the command
-        # computed from them is applied in period k + 1
-        if k + 1 < nper and not fixed_cmd:
-            thm = th / p
-            if q_enc > 0.0:
-                thm = math.floor(thm / q_enc + 0.5) * q_enc
-            if speed_sensor == 0:
-                w_meas = w
-            elif speed_sensor == 1:
-                w_meas += T / (tf_w + T) * ((thm - thq_prev) / T - w_meas)
-            else:
-                # Hall: 60 electrical degrees over the time between the last two edges,
-                # bounded by the time since the last edge (the speed decays at standstill)
-                w_meas = 0.0
-                if t_edge_prev >= 0.0:
-                    dt_e = max(t_edge - t_edge_prev, t - t_edge)
-                    w_meas = edge_dir * (math.pi / 3.0) / p / dt_e
-            thq_prev = thm
-            cs, cmd_next[0], cmd_next[1], cmd_next[2] = ctl.step(
-                cs, c, scheme, T, p, g0, g1, g2, i0, i1, i2, w_meas, th, thm, ref[k], k
-            )
-        nsub = 0
-        duty = 0.0
-        if not fixed_cmd:
-            legs_phase = -1  # a new duty: six-step leg commands again
-        if scheme == SCHEME_SIX_STEP:
-            duty = min(1.0, max(-1.0, cmd[0]))
-            if fid == 1:
-                sub_end[0] = T
-                sub_phase[0] = PH_AVG
-                nsub = 1
-            else:
-                ton = abs(duty) * T
-                if ton > tres:
-                    sub_end[nsub] = ton
-                    sub_phase[nsub] = PH_ON
-                    nsub += 1
-                if T - ton > tres:
-                    sub_end[nsub] = T
-                    sub_phase[nsub] = PH_OFF
-                    nsub += 1
-        else:
-            da, db, dc = svpwm_duties(cmd[0], cmd[1], cmd[2], Vdc)
-            duties[0] = da
-            duties[1] = db
-            duties[2] = dc
-            if fid == 1:
-                sub_end[0] = T
-                for j in range(3):
-                    sub_cv[0, j] = duties[j] * Vdc
-                nsub = 1
-            else:
-                # centre-aligned: leg j is high on [T(1-d)/2, T(1+d)/2]
-                edges[0] = 0.0
-                for j in range(3):
-                    edges[1 + 2 * j] = 0.5 * T * (1.0 - duties[j])
-                    edges[2 + 2 * j] = 0.5 * T * (1.0 + duties[j])
-                edges[7] = T
-                for j in range(1, m_win):
-                    edges[7 + j] = j * t_win
-                ne = 7 + m_win
-                for a_ in range(1, ne):  # insertion sort: a handful of edges
-                    x_ = edges[a_]
-                    b_ = a_ - 1
-                    while b_ >= 0 and edges[b_] > x_:
-                        edges[b_ + 1] = edges[b_]
-                        b_ -= 1
-                    edges[b_ + 1] = x_
-                for j in range(ne - 1):
-                    if edges[j + 1] - edges[j] <= tres:
-                        continue
-                    mid = 0.5 * (edges[j] + edges[j + 1])
-                    sub_end[nsub] = edges[j + 1]
-                    for q in range(3):
-                        on = abs(mid - 0.5 * T) < 0.5 * T * duties[q]
-                        sub_cv[nsub, q] = Vdc if on else 0.0
-                    nsub += 1
-        # the acceleration predictor carries on from the end of the last interval, with
-        # this period's load (re-evaluating the torque here cost 3 % of six-step's time
-        # and 8 % of the average fidelity's, for a predictor that is second order anyway)
+    fail = False
+    t = t_fail = 0.0
+    cmd_next = cmd
+    fixed = c[ctl.C_MODE] < 0.5 and rc.scheme == SCHEME_SIX_STEP  # one duty for the run
+    n_per = TL.shape[0]
+    for k in range(n_per):
+        t = k * rc.T
+        if k + 1 < n_per and not fixed:  # sample now, apply in period k + 1
+            sens, thm = ctl.sense(sens, sensor, rc.T, rc.p, w, th, t, edges)
+            cs, cmd_next = ctl.step(cs, c, rc.scheme, rc.T, rc.p, g, (i0, i1, i2), sens[0], th,
+                                    thm, ref[k], k)  # fmt: skip
+        sched = _pwm_schedule(rc, cmd)
+        if not fixed:  # a new duty: six-step's legs set again
+            legs = Legs(legs.c, legs.cv, legs.m, legs.sector, legs.phase, -1, legs.duty)
+        # the predictor carries on from the last interval, with this period's load
         TLprev = TLk
         TLk = TL[k]
-        if not locked:
-            acc += (TLprev - TLk) * inv_J
-        # FOC: no diodes conduct and no Hall edge cuts the period, so the back-EMF is
-        # frozen once per window (the same second-order freeze as one interval of length
-        # t_win <= dt_max, predicted to the window's middle)
-        freeze_win = scheme == SCHEME_FOC and fid == 0 and not hall_events
-        win = -1
-        pfa = pfb = pfc = 0.0
-        pe0 = pe1 = pe2 = pes = 0.0
-        pwm_ = 0.0
-        hE = 0.0
-        for j in range(nsub):
-            t_end = k * T + sub_end[j]
-            phase = sub_phase[j]
-            if scheme == SCHEME_FOC:
-                cv0 = sub_cv[j, 0]
-                cv1 = sub_cv[j, 1]
-                cv2 = sub_cv[j, 2]
-            if freeze_win:
-                wj = int(math.floor((t - k * T) * inv_t_win + 1e-6))
-                if wj != win:
-                    win = wj
-                    sm = k * T + (wj + 0.5) * t_win - t
-                    pwm_ = w + sm * acc
-                    pfa, pfb, pfc = emf_shape(th + p * sm * (w + 0.5 * sm * acc), shape)
-                    # the window's back-EMF (V) and its share of the star point
-                    pe0 = ke * pwm_ * pfa
-                    pe1 = ke * pwm_ * pfb
-                    pe2 = ke * pwm_ * pfc
-                    pes = (pe0 + pe1 + pe2) * _ONE_THIRD
-            while True:
-                rem = t_end - t
-                if rem <= tres:
-                    t = t_end
-                    break
-                h = min(rem, dtmax)
-                direction = 0.0
-                if w > 0.0 or (w == 0.0 and acc > 0.0):
-                    direction = 1.0
-                elif w < 0.0 or (w == 0.0 and acc < 0.0):
-                    direction = -1.0
-                # exp(-h/tau) of the interval as first proposed: the diode check and the advance
-                # share it (an event cut recomputes it)
-                h0 = h
-                oneE0 = _one_minus_exp(h * lam)
-                # the Hall sector count, once per interval: the six-step sector and the next
-                # commutation boundary come from it
-                m0 = hall_count(th, direction) if hall_events else 0.0
-                if scheme == SCHEME_SIX_STEP:
-                    # the sector and the leg commands change only at a commutation, a new
-                    # duty or a new sub-period: kept, they are computed on a few intervals
-                    # instead of all
-                    if m0 != sec_m:
-                        sec_m = m0
-                        sector = sector_of_count(m0)
-                        legs_phase = -1
-                    if phase != legs_phase:
-                        legs_phase = phase
-                        c0, c1, c2, cv0, cv1, cv2 = six_step_legs(sector, duty, phase, Vdc)
-                ev = 0
-                evx = -1
-                thb = 0.0
-                fa = 0.0
-                fb = 0.0
-                fc = 0.0
-                e0 = 0.0
-                e1 = 0.0
-                e2 = 0.0
-                n0 = n1 = n2 = d0 = d1 = d2 = 0
-                v0 = v1 = v2 = u0 = u1 = u2 = vn = 0.0
-                if freeze_win:
-                    # FOC: every leg driven, no events; one freeze per window
-                    h = rem
-                    fa = pfa
-                    fb = pfb
-                    fc = pfc
-                    e0 = pe0
-                    e1 = pe1
-                    e2 = pe2
-                    n0 = n1 = n2 = 1
-                    v0 = cv0
-                    v1 = cv1
-                    v2 = cv2
-                    vn = (v0 + v1 + v2) * _ONE_THIRD - pes
-                    u0 = v0 - vn - e0
-                    u1 = v1 - vn - e1
-                    u2 = v2 - vn - e2
-                    Eh = -1.0
-                else:
-                    # the next Hall boundary: its time depends on neither pass, so it is
-                    # found once, before them, and only when the boundary is within reach
-                    # of h (reach >= the distance travelled; beyond it the root is > h)
-                    ts_hall = math.inf
-                    if hall_events and direction != 0.0 and not locked:
-                        if direction > 0.0:
-                            thb = sector_start(m0 + 1.0)
-                            dist = thb - th
-                        else:
-                            thb = sector_start(m0)
-                            dist = th - thb
-                        pw = p * w * direction
-                        pa = p * acc * direction
-                        if h * (abs(pw) + 0.5 * abs(pa) * h) >= dist:
-                            ts_hall = _hall_time(dist, pw, pa)
-                    hp = h
-                    (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1, u2, vn,
-                     hnew, ev, evx, Eh) = _interval_pass(
-                        h, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
-                        c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc,
-                    )  # fmt: skip
-                    if hnew < 0.5 * h:
-                        # an event cut the interval to less than half: freeze again for
-                        # the shorter one (a called function: its code stays off the
-                        # registers of the first pass)
-                        hp = hnew
-                        (fa, fb, fc, e0, e1, e2, n0, n1, n2, v0, v1, v2, d0, d1, d2, u0, u1,
-                         u2, vn, hnew, ev, evx, Eh) = _interval_pass_again(
-                            hnew, h0, oneE0, w, acc, th, six_trap, sec_m, sector, shape,
-                            c0, c1, c2, cv0, cv1, cv2, i0, i1, i2, locked, ts_hall, ev, evx, kc,
-                        )  # fmt: skip
-                    h = hnew
-                    hE = hp
-                if h < tres:
-                    h = tres
-                # ---- advance in closed form over [0, h] ----
-                if h == h0:
-                    oneE = oneE0
-                    E = 1.0 - oneE
-                elif Eh >= 0.0 and h == hE and h * lam > 1e-3:
-                    E = Eh
-                    oneE = 1.0 - Eh
-                else:
-                    oneE = _one_minus_exp(h * lam)
-                    E = 1.0 - oneE
-                oneE2 = oneE * (1.0 + E)
-                a0 = u0 * inv_R
-                a1 = u1 * inv_R
-                a2 = u2 * inv_R
-                b0 = i0 - a0
-                b1 = i1 - a1
-                b2 = i2 - a2
-                ti = ke * (fa * a0 + fb * a1 + fc * a2)
-                dT = ke * (fa * b0 + fb * b1 + fc * b2)
-                q0 = a0 * h + b0 * tau * oneE
-                q1 = a1 * h + b1 * tau * oneE
-                q2 = a2 * h + b2 * tau * oneE
-                cu = (
-                    (a0 * a0 + a1 * a1 + a2 * a2) * h
-                    + 2.0 * (a0 * b0 + a1 * b1 + a2 * b2) * tau * oneE
-                    + (b0 * b0 + b1 * b1 + b2 * b2) * 0.5 * tau * oneE2
-                )
-                acc_dc += v0 * q0 + v1 * q1 + v2 * q2  # v = 0 on a leg that does not conduct
-                acc_cu += R * cu
-                acc_air += e0 * q0 + e1 * q1 + e2 * q2
-                teint = ti * h + dT * tau * oneE
-                te2int = ti * ti * h + 2.0 * ti * dT * tau * oneE + dT * dT * 0.5 * tau * oneE2
-                A0 = 0.0
-                C0 = 0.0
-                w1 = 0.0
-                wint = 0.0
-                if not locked:
-                    A0 = (ti - TLk) * inv_J
-                    C0 = dT * inv_J
-                    w1, wint = _mech(w, h, beta, lam, inv_den, A0, C0, E)
-                    # friction: integral of w^2 with w taken linear over the interval (|error| ~
-                    # h^2 |w w''| / 30: 1e-9 of the friction loss here)
-                    acc_fr += B * h * _ONE_THIRD * (w * w + w * w1 + w1 * w1)
-                    acc_load += TLk * wint
-                # ---- output samples falling inside (t, t + h] ----
+        if not rc.locked:
+            acc += (TLprev - TLk) * rc.inv_J
+        win = (-1, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
+        it = (0, 1, 0.0)
+        while True:  # the sub-periods of fixed leg state
+            more, end, phase, cv, it = _next_sub_period(rc, sched, it)
+            if not more:
+                break
+            t_end = k * rc.T + end
+            legs = _sub_period_legs(rc, legs, phase, cv, sched[0])
+            if rc.freeze_win:
+                win = _window_emf(rc, k, t, w, th, acc, win)
+            while t_end - t > rc.tres:  # the intervals up to its end
+                h0, direction, oneE0, m0, legs = _propose(rc, t, t_end, w, th, acc, legs)
+                frozen = _freeze(rc, t, t_end, h0, oneE0, (i0, i1, i2), w, th, acc, m0,
+                                 direction, legs, win)  # fmt: skip
+                sums, iv, event = _advance(rc, h0, oneE0, frozen, (i0, i1, i2), w, th, TLk, sums)
                 s_prev = 0.0
                 E_prev = 1.0
-                while nout < nmax and (nout * dtout) <= t + h + 0.5 * tres:
-                    s = min(max(nout * dtout - t, 0.0), h)
-                    wsmp = w1
-                    wis = wint
-                    if s >= h - 0.5 * tres:
-                        # on the interval's end (to within t_res), where most samples fall
-                        # (dt_out a multiple of the PWM period): the end state is known
-                        s = h
-                        Es = E
-                    else:
-                        Es = 1.0 - _one_minus_exp(s * lam)
-                        if not locked:
-                            wsmp, wis = _mech(w, s, beta, lam, inv_den, A0, C0, Es)
-                    binacc[0] += ti * (s - s_prev) + dT * tau * (E_prev - Es)
-                    binacc[1] += (
-                        ti * ti * (s - s_prev)
-                        + 2.0 * ti * dT * tau * (E_prev - Es)
-                        + dT * dT * 0.5 * tau * (E_prev * E_prev - Es * Es)
-                    )
-                    # the sample (as _record, written out: no call on the hot path)
-                    out[CH_IA, nout] = a0 + b0 * Es
-                    out[CH_IB, nout] = a1 + b1 * Es
-                    out[CH_IC, nout] = a2 + b2 * Es
-                    out[CH_W, nout] = wsmp
-                    out[CH_TH, nout] = (th + p * wis) * inv_p
-                    out[CH_TE, nout] = ti + dT * Es
-                    tm = binacc[0] / dtout
-                    tm2 = binacc[1] / dtout
-                    out[CH_TEM, nout] = tm
-                    # the closed-form bin integral of Te^2 can round below (bin mean)^2
-                    # when the torque is ~0 (differences of ~1e-20): no bin has a negative
-                    # variance (NaN stays NaN, as np.maximum keeps it)
-                    out[CH_TE2, nout] = tm * tm if (tm2 < tm * tm or tm != tm) else tm2
-                    out[CH_VA, nout] = v0 if n0 == 1 else e0 + vn
-                    out[CH_VB, nout] = v1 if n1 == 1 else e1 + vn
-                    out[CH_VC, nout] = v2 if n2 == 1 else e2 + vn
-                    out[CH_REF, nout] = cs[8]
-                    out[CH_WREF, nout] = cs[6]
-                    out[CH_CMD, nout] = cs[9]
-                    out[CH_IQREF, nout] = cs[7]
-                    binacc[0] = 0.0
-                    binacc[1] = 0.0
-                    s_prev = s
-                    E_prev = Es
+                while nout < out.shape[1] and nout * rc.dtout <= t + iv[0] + 0.5 * rc.tres:
+                    s_prev, E_prev, bins, values = _sample(rc, t, nout, s_prev, E_prev, bins, iv)
+                    _record(out, nout, values, cs)
+                    bins = (0.0, 0.0)
                     nout += 1
-                if s_prev == 0.0:  # no sample inside: the bin gets the whole interval
-                    binacc[0] += teint
-                    binacc[1] += te2int
-                else:
-                    binacc[0] += ti * (h - s_prev) + dT * tau * (E_prev - E)
-                    binacc[1] += (
-                        ti * ti * (h - s_prev)
-                        + 2.0 * ti * dT * tau * (E_prev - E)
-                        + dT * dT * 0.5 * tau * (E_prev * E_prev - E * E)
-                    )
-                # ---- new state ----
-                i0 = a0 + b0 * E
-                i1 = a1 + b1 * E
-                i2 = a2 + b2 * E
-                if ev == 1:
-                    # the diode current reached zero: exactly zero; the round-off left over goes to
-                    # the largest current, and a leg left with a round-off current is zero as well
-                    if evx == 0:
-                        i0 = 0.0
-                    elif evx == 1:
-                        i1 = 0.0
-                    else:
-                        i2 = 0.0
-                    r = i0 + i1 + i2
-                    if abs(i0) >= abs(i1) and abs(i0) >= abs(i2):
-                        i0 -= r
-                    elif abs(i1) >= abs(i2):
-                        i1 -= r
-                    else:
-                        i2 -= r
-                    if abs(i0) < 1e-12:
-                        i0 = 0.0
-                    if abs(i1) < 1e-12:
-                        i1 = 0.0
-                    if abs(i2) < 1e-12:
-                        i2 = 0.0
-                    r = i0 + i1 + i2
-                    if r != 0.0:
-                        if abs(i0) >= abs(i1) and abs(i0) >= abs(i2):
-                            i0 -= r
-                        elif abs(i1) >= abs(i2):
-                            i1 -= r
-                        else:
-                            i2 -= r
-                w = w1
-                th = th + p * wint
-                if not locked:
-                    acc = (ti + dT * E - B * w - TLk) * inv_J
-                if ev == 2:
-                    if abs(th - thb) < 1e-6:
-                        # located by a quadratic predictor: snap onto the sector boundary
-                        th = thb + 1e-9 * direction
-                    t_edge_prev = t_edge
-                    t_edge = t + h
-                    edge_dir = direction
-                if t >= tstat - 0.5 * tres:
-                    acc_wint += wint
-                    acc_teint += teint
-                    acc_te2int += te2int
-                    acc_twin += h
-                    acc_ipeak = max(acc_ipeak, max(abs(i0), max(abs(i1), abs(i2))))
-                t = t + h
-                acc_nint += 1.0
-                if not (abs(i0) + abs(i1) + abs(i2) < P[P_DIVERGE_I] and abs(w) < P[P_DIVERGE_W]):
-                    acc_fail = 1.0
-                    acc_tfail = t
+                bins = _bins_to_end(rc, bins, s_prev, E_prev, iv)
+                t, (i0, i1, i2), w, th, acc, edges, sums = _end_of_interval(
+                    rc, t, TLk, acc, iv, event, edges, sums
+                )
+                if not (abs(i0) + abs(i1) + abs(i2) < rc.i_diverge and abs(w) < rc.w_diverge):
+                    fail = True
+                    t_fail = t
                     break
-            if acc_fail != 0.0:
+            if fail:
                 break
-        if acc_fail != 0.0:
+            t = t_end
+        if fail:
             break
-        for j in range(3):
-            cmd[j] = cmd_next[j]
-    # a failed run: hold the last sample to the end so every array stays finite
-    if nout > 0:
-        for ch in range(N_CH):
-            for n in range(nout, out.shape[1]):
-                out[ch, n] = out[ch, nout - 1]
-    en[E_DC] = acc_dc
-    en[E_CU] = acc_cu
-    en[E_AIR] = acc_air
-    en[E_FR] = acc_fr
-    en[E_LOAD] = acc_load
-    st[S_WINT] = acc_wint
-    st[S_TEINT] = acc_teint
-    st[S_TE2INT] = acc_te2int
-    st[S_TWIN] = acc_twin
-    st[S_IPEAK] = acc_ipeak
-    st[S_NINT] = acc_nint
-    st[S_FAIL] = acc_fail
-    st[S_TFAIL] = acc_tfail
-    en[E_KIN1] = 0.5 * J * w * w
-    en[E_MAG1] = 0.5 * Ls * (i0 * i0 + i1 * i1 + i2 * i2)
+        cmd = cmd_next
+    _finish(out, nout, en, st, rc, sums, fail, t_fail, P[P_W0], w, (i0, i1, i2))
     return nout
 
 

@@ -198,11 +198,19 @@ _D = tuple((-1.0) ** k / math.factorial(k + 2) for k in range(14))
 
 @jit_inline
 def one_minus_exp(y):
-    """``1 - exp(-y)`` (-) for ``y >= 0``: how far an interval of ``y`` electrical time
+    """``1 - exp(-y)`` for ``y >= 0``: how far an interval of ``y`` electrical time
     constants has decayed.
 
-    For ``y <= 0.35`` its Taylor series to y^15 summed by Estrin's scheme (within 1 ulp
-    of libm, tested), so the interval path makes no libm call; ``-expm1(-y)`` beyond.
+    Parameters
+    ----------
+    y : float
+        ``h / tau`` (-), ``y >= 0``.
+
+    Returns
+    -------
+    float
+        ``1 - exp(-y)`` (-), within 1 ulp of libm: its Taylor series to y^15 for
+        ``y <= 0.35`` (no libm call on the interval path), ``-expm1(-y)`` beyond.
     """
     if y <= 0.35:
         y2 = y * y
@@ -219,10 +227,23 @@ def one_minus_exp(y):
 def exponential_currents(i, u, inv_R):
     """The phase currents over an interval: ``i_x(s) = a_x + b_x exp(-s/tau)``.
 
-    With every conducting phase driven by the constant ``u_x = v_xN - v_n - e_x`` (V)
-    and equal R and Ls, ``Ls di_x/dt = u_x - R i_x`` is a first-order exponential.
-    ``i`` are the currents at the start (A), ``inv_R = 1/R`` (1/Ohm). Returns the
-    asymptotes ``a = u/R`` and the decaying parts ``b = i - a`` (A), triples.
+    With every conducting phase driven by a constant ``u_x = v_xN - v_n - e_x`` and equal
+    R and Ls, ``Ls di_x/dt = u_x - R i_x`` is a first-order exponential.
+
+    Parameters
+    ----------
+    i : (float, float, float)
+        Currents at the interval's start (A).
+    u : (float, float, float)
+        Driving voltages (V), 0 for a phase without current.
+    inv_R : float
+        ``1 / R`` (1/Ohm).
+
+    Returns
+    -------
+    tuple
+        ``(a, b)``: the asymptotes ``a = u / R`` and the decaying parts ``b = i - a`` (A),
+        triples.
     """
     a0 = u[0] * inv_R
     a1 = u[1] * inv_R
@@ -232,17 +253,38 @@ def exponential_currents(i, u, inv_R):
 
 @jit_inline
 def currents_at(a, b, E):
-    """The phase currents ``a_x + b_x E`` (A) where ``E = exp(-s/tau)`` (-)."""
+    """The phase currents ``a_x + b_x E`` (A) of :func:`exponential_currents`.
+
+    Parameters
+    ----------
+    a, b : (float, float, float)
+        Asymptotes and decaying parts (A).
+    E : float
+        ``exp(-s/tau)`` (-) at the time ``s`` wanted.
+    """
     return a[0] + b[0] * E, a[1] + b[1] * E, a[2] + b[2] * E
 
 
 @jit_inline
 def torque_terms(ke, f, a, b):
-    """The torque over an interval, ``Te(s) = T_inf + dT exp(-s/tau)`` (N m).
+    """The torque over an interval, ``Te(s) = T_inf + dT exp(-s/tau)``.
 
-    ``Te = ke sum f_x i_x`` with the shapes ``f`` frozen and the currents of
-    :func:`exponential_currents` (``a``, ``b`` in A; ``ke`` in V s/rad). Returns
-    ``(T_inf, dT)``.
+    ``Te = ke sum_x f_x i_x`` with the shapes frozen and the currents of
+    :func:`exponential_currents`.
+
+    Parameters
+    ----------
+    ke : float
+        Back-EMF constant (V s/rad).
+    f : (float, float, float)
+        Back-EMF shapes (-), frozen over the interval.
+    a, b : (float, float, float)
+        Asymptotes and decaying parts of the currents (A).
+
+    Returns
+    -------
+    tuple
+        ``(T_inf, dT)`` (N m).
     """
     return (ke * (f[0] * a[0] + f[1] * a[1] + f[2] * a[2]),
             ke * (f[0] * b[0] + f[1] * b[1] + f[2] * b[2]))  # fmt: skip
@@ -250,13 +292,29 @@ def torque_terms(ke, f, a, b):
 
 @jit_inline
 def mechanics(w0, s, beta, lam, inv_den, A0, C0, el):
-    """Speed (rad/s) and its integral (rad) after ``s`` (s) for ``w' = A0 + C0 exp(-lam s)
-    - beta w``: ``J w' = Te - B w - T_L`` with the torque of :func:`torque_terms`.
+    """Speed and its integral after ``s`` for ``w' = A0 + C0 exp(-lam s) - beta w``:
+    ``J w' = Te - B w - T_L`` with the torque of :func:`torque_terms`, solved exactly.
 
-    Exact solution. ``beta = B/J``, ``lam = R/Ls`` (1/s), ``inv_den = 1/(beta - lam)``
-    (s), ``A0 = (T_inf - T_L)/J``, ``C0 = dT/J`` (rad/s^2); ``el = exp(-lam s)`` is the
-    currents' decay, passed in. ``exp(-beta s)`` comes from its series when ``beta s <
-    1e-3`` (B/J times a few us is ~1e-5). Returns ``(w(s), integral_0^s w)``.
+    Parameters
+    ----------
+    w0 : float
+        Speed at the start (rad/s).
+    s : float
+        Time since the start (s).
+    beta, lam : float
+        ``B / J`` and ``R / Ls`` (1/s).
+    inv_den : float
+        ``1 / (beta - lam)`` (s), once per run instead of a division per interval.
+    A0, C0 : float
+        ``(T_inf - T_L) / J`` and ``dT / J`` (rad/s^2).
+    el : float
+        ``exp(-lam s)`` (-), which the currents need too. ``exp(-beta s)`` comes from
+        its series when ``beta s < 1e-3`` (B/J times a few us is ~1e-5).
+
+    Returns
+    -------
+    tuple
+        ``(w(s), integral_0^s w)`` (rad/s, rad).
     """
     # (constants as products: without fast-math the compiler keeps x / 6.0 a division)
     x = beta * s
@@ -278,14 +336,35 @@ def mechanics(w0, s, beta, lam, inv_den, A0, C0, el):
 
 @jit_inline
 def advance(i, w, u, f, TL, h, E, m):
-    """The phase model solved over an interval of length ``h`` (s) with ``u`` (V), the
-    shapes ``f`` (-) and the load ``TL`` (N m) constant.
+    """The phase model solved over an interval of length ``h`` with the driving
+    voltages, the shapes and the load constant.
 
-    ``i`` start currents (A), ``w`` start speed (rad/s), ``E = exp(-h/tau)``; ``m`` the
-    motor as ``(ke, inv_R, inv_J, beta, lam, inv_den, locked)`` (see :func:`mechanics`).
-    Returns ``(a, b, T_inf, dT, A0, C0, w(h), integral of w)``: the currents and torque
-    as functions of time (:func:`exponential_currents`, :func:`torque_terms`) and the
-    mechanics' forcing; a locked rotor keeps ``w = 0``.
+    Parameters
+    ----------
+    i : (float, float, float)
+        Currents at the start (A).
+    w : float
+        Speed at the start (rad/s).
+    u : (float, float, float)
+        Driving voltages (V), see :func:`exponential_currents`.
+    f : (float, float, float)
+        Back-EMF shapes (-).
+    TL : float
+        Load torque (N m).
+    h : float
+        Interval (s).
+    E : float
+        ``exp(-h/tau)`` (-).
+    m : tuple
+        The motor as ``(ke, inv_R, inv_J, beta, lam, inv_den, locked)`` (see
+        :func:`mechanics`); a locked rotor keeps ``w = 0``.
+
+    Returns
+    -------
+    tuple
+        ``(a, b, T_inf, dT, A0, C0, w(h), integral of w)``: currents and torque as
+        functions of time (:func:`exponential_currents`, :func:`torque_terms`), the
+        mechanics' forcing (rad/s^2), the end speed (rad/s) and angle turned (rad).
     """
     ke, inv_R, inv_J, beta, lam, inv_den, locked = m
     a, b = exponential_currents(i, u, inv_R)
@@ -303,12 +382,25 @@ def advance(i, w, u, f, TL, h, E, m):
 
 @jit_inline
 def interval_integrals(a, b, ti, dT, h, tau, oneE, oneE2):
-    """Integrals over an interval of length ``h`` (s) in closed form.
+    """Integrals over an interval of length ``h``, in closed form.
 
-    From :func:`exponential_currents` and :func:`torque_terms` with ``oneE = 1 -
-    exp(-h/tau)`` and ``oneE2 = 1 - exp(-2 h/tau)``: ``(q, sum_i2, te, te2)``, the
-    charge of each phase ``integral i_x`` (A s, a triple), ``integral sum_x i_x^2`` (A^2 s),
-    ``integral Te`` (N m s) and ``integral Te^2`` (N^2 m^2 s).
+    Parameters
+    ----------
+    a, b : (float, float, float)
+        Asymptotes and decaying parts of the currents (A).
+    ti, dT : float
+        ``T_inf`` and ``dT`` of the torque (N m).
+    h, tau : float
+        The interval and the electrical time constant ``Ls / R`` (s).
+    oneE, oneE2 : float
+        ``1 - exp(-h/tau)`` and ``1 - exp(-2 h/tau)`` (-).
+
+    Returns
+    -------
+    tuple
+        ``(q, sum_i2, te, te2)``: each phase's charge ``integral i_x`` (A s, a triple),
+        ``integral sum_x i_x^2`` (A^2 s), ``integral Te`` (N m s) and ``integral Te^2``
+        (N^2 m^2 s).
     """
     q = (a[0] * h + b[0] * tau * oneE, a[1] * h + b[1] * tau * oneE,
          a[2] * h + b[2] * tau * oneE)  # fmt: skip
@@ -329,13 +421,23 @@ _L = tuple(1.0 / (2 * k + 3) for k in range(9))
 
 @jit_inline
 def diode_zero_time(i, a, tau):
-    """Time (s) at which ``a + (i - a) exp(-t/tau)`` reaches zero, for ``i / a < 0``: a
-    freewheeling diode's current ``i`` (A) heading for an asymptote ``a`` (A) of the
-    other sign, where the diode turns off.
+    """When a freewheeling diode turns off: the time at which ``a + (i - a)
+    exp(-t/tau)`` reaches zero, for a current ``i`` heading for an asymptote ``a`` of the
+    other sign (``i / a < 0``).
 
-    ``tau log(1 + y)`` with ``y = -i/a``, through ``s = y / (2 + y) = i / (i - 2 a)`` and
-    the series of ``log(1 + y) = 2 atanh(s)`` for ``s <= 1/6`` (zeros up to 0.34 tau),
-    within 3.4e-16 of the exact time (tested); ``log1p`` beyond.
+    Parameters
+    ----------
+    i, a : float
+        Current now and its asymptote (A).
+    tau : float
+        Electrical time constant (s).
+
+    Returns
+    -------
+    float
+        ``tau log(1 + y)`` (s) with ``y = -i/a``: through ``s = y / (2 + y)`` and the
+        series of ``2 atanh(s)`` for ``s <= 1/6`` (zeros up to 0.34 tau; within 3.4e-16
+        of the exact time), ``log1p`` beyond.
     """
     s = i / (i - 2.0 * a)
     if s <= 1.0 / 6.0:
@@ -351,12 +453,23 @@ def diode_zero_time(i, a, tau):
 
 @jit
 def time_to_turn(dist, pw, pa):
-    """Time (s) for the rotor to turn ``dist`` (electrical rad) at speed ``pw`` (rad/s)
-    and acceleration ``pa`` (rad/s^2), both electrical: the smallest positive root of
-    ``pw s + pa s^2 / 2 = dist``; inf when it is never reached.
+    """Time for the rotor to turn ``dist`` at speed ``pw`` and acceleration ``pa``:
+    the smallest positive root of ``pw s + pa s^2 / 2 = dist``.
 
-    Compiled on its own, not inlined: it is called only when a Hall boundary is within
-    reach, and inlined its square root and division ran on every interval.
+    Compiled on its own, not inlined into the kernel: it is needed only when a Hall
+    boundary is within reach.
+
+    Parameters
+    ----------
+    dist : float
+        Angle to go (electrical rad), > 0.
+    pw, pa : float
+        Electrical speed (rad/s) and acceleration (rad/s^2) in the direction of motion.
+
+    Returns
+    -------
+    float
+        The time (s); inf when the angle is never reached.
     """
     disc = pw * pw + 2.0 * pa * dist
     if disc < 0.0:
