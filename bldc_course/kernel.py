@@ -377,11 +377,12 @@ def _freeze(rc, t, t_end, h0, oneE0, i, w, th, acc, m0, direction, legs, win):
         hE = h
         if hnew < 0.5 * h:
             # freeze again for the shorter interval (a called function: its code stays off
-            # the registers of the first pass)
+            # the registers of the first pass; ``evx + 0``: typed as the literal -1, the
+            # leg would make numba compile the whole pass a second time)
             hE = hnew
             f, e, legsol, hnew, ev, evx, Eh = _interval_pass_again(
                 hnew, h0, oneE0, w, acc, th, rc.six_trap, legs.m, legs.sector, rc.shape,
-                legs.c, legs.cv, i, rc.locked, ts_hall, ev, evx, rc.freeze,
+                legs.c, legs.cv, i, rc.locked, ts_hall, ev, evx + 0, rc.freeze,
             )  # fmt: skip
         fa, fb, fc = f
         e0, e1, e2 = e
