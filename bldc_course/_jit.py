@@ -54,12 +54,10 @@ def _decorate(fn, **kw):
 
 
 #: The one fast-math flag: ``contract`` lets LLVM fuse a multiply and an add into one FMA
-#: instruction (one rounding instead of two, so at least as accurate). It took 8-13 % off
-#: the kernel, whose interval loop is bound by instruction count. The other flags stay
-#: off: ``arcp`` (x / y as x * (1 / y)) and ``nsz`` gave no measurable gain (the hot
-#: divisions are already reciprocals), ``reassoc`` would let the compiler reorder sums,
-#: and ``nnan``/``ninf`` would let it drop the NaN and inf tests the kernel needs to flag
-#: a diverged candidate.
+#: instruction (one rounding instead of two, so at least as accurate; the interval loop is
+#: bound by instruction count). The other flags stay off: ``reassoc`` would let the
+#: compiler reorder sums, ``nnan``/``ninf`` drop the NaN and inf tests that flag a
+#: diverged candidate, and ``arcp``/``nsz`` gained nothing (``benchmarks/README.md``).
 #: A batch still equals its rows simulated alone to the bit: every batch size runs the
 #: same compiled code (``run_batch``), and contraction is decided at compile time.
 FASTMATH = {"contract"}
