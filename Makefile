@@ -22,6 +22,8 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --quiet -r environment.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
+	@echo "Compiling the simulation kernels once (about a minute; numba caches them in ~/.cache/bldc_course)..."
+	$(PY) -m bldc_course._notebooks --warm
 	@touch $(STAMP)
 
 notebooks: $(STAMP)

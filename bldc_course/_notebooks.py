@@ -18,6 +18,7 @@ import argparse
 import hashlib
 import html
 import os
+import re
 import subprocess
 import sys
 import time
@@ -108,39 +109,190 @@ def execute(source: Path, quick: bool = True, timeout: int = 300):
     return nb
 
 
+def lecture_card(source: Path) -> dict:
+    """What the course page says about a lecture, read from its first markdown cell.
+
+    The header every lecture opens with: ``# Lecture N — Title``, a paragraph starting
+    ``**Aim.**`` (the synopsis), ``## Learning goals`` with a numbered list, and optionally
+    a line ``**Time:** ...`` (the time presented).
+    """
+    lines = []
+    for line in source.read_text(encoding="utf-8").splitlines():
+        if line.startswith("# %%") and lines:
+            break
+        if line.startswith("# %% [markdown]"):
+            lines.append("")
+        elif lines and (line.startswith("# ") or line == "#"):
+            lines.append(line[2:])
+    text = "\n".join(lines)
+    title = re.search(r"^# (.+)$", text, re.M)
+    aim = re.search(r"\*\*Aim\.\*\*(.+?)(?:\n\s*\n|$)", text, re.S)
+    time_ = re.search(r"\*\*Time:\*\*\s*(.+)$", text, re.M)
+    goals_block = text.split("## Learning goals", 1)[1] if "## Learning goals" in text else ""
+    goals, cur = [], None
+    for line in goals_block.splitlines():
+        m = re.match(r"^\d+\.\s+(.*)", line)
+        if m:
+            cur = m.group(1)
+            goals.append(cur)
+        elif goals and line.startswith("   ") and line.strip():
+            goals[-1] += " " + line.strip()
+        elif goals and not line.strip():
+            cur = None
+        elif line.startswith("**") or line.startswith("#"):
+            break
+    return {
+        "title": title.group(1).strip() if title else source.stem,
+        "aim": " ".join(aim.group(1).split()) if aim else "",
+        "goals": goals,
+        "time": time_.group(1).strip() if time_ else "",
+    }
+
+
+def _md_inline(text: str) -> str:
+    """Escape ``text`` for HTML, keeping ``code`` and **bold** of the lecture headers."""
+    out = html.escape(text)
+    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", out)
+
+
+def course_page(done: list[tuple[str, float]], folder: Path = NOTEBOOK_DIR) -> str:
+    """The course's index page: each lecture's title, synopsis, goals and run time."""
+    cards = []
+    for stem, seconds in done:
+        c = lecture_card(folder / (stem + ".py"))
+        goals = "".join(f"<li>{_md_inline(g)}</li>" for g in c["goals"])
+        when = ", ".join(x for x in (c["time"].rstrip("."), f"runs in {seconds:.0f} s") if x)
+        cards.append(
+            f'<section><h2><a href="{html.escape(stem)}.html">{_md_inline(c["title"])}</a></h2>'
+            f"<p>{_md_inline(c['aim'])}</p>"
+            + (f"<p>After this lecture you can</p><ol>{goals}</ol>" if goals else "")
+            + f"<p><i>{html.escape(when)}</i></p></section>"
+        )
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>bldc_course</title>"
+        "<style>body{font-family:sans-serif;max-width:52em;margin:2em auto;line-height:1.45}"
+        "section{border-top:1px solid #ccc;padding-top:.5em}</style></head><body>"
+        "<h1>bldc_course: cascaded position control of a BLDC motor</h1>"
+        "<p>Six-step and field-oriented control of a GBM2804H-100T gimbal motor, each with a "
+        "cascaded position PID and speed PI tuned by NSGA-II against the IAE of position and "
+        "the distortion of torque.</p>" + "".join(cards) + "</body></html>\n"
+    )
+
+
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
+_PANEL_NOTE = (
+    "<p><i>An interactive panel, shown here in its initial state. Run the lecture in "
+    "JupyterLab (<code>make lab</code>) or open the dashboard (<code>make app</code>) to "
+    "move it.</i></p>"
+)
+
+
+def static_widgets(nb) -> int:
+    """Replace each live widget in an executed notebook by a picture of its initial state.
+
+    A published HTML page has no kernel, and the widget manager nbconvert would embed
+    loads from the network: the panels would be blank.  Each widget output becomes a
+    short note plus what the widget showed when the cell ran: the outputs (figures) of
+    its ``Output`` children and the text of its ``HTML`` children, in the stored widget
+    state.  Returns the number of widgets replaced.
+    """
+    import nbformat
+
+    state = nb.metadata.get("widgets", {}).get(WIDGET_STATE, {}).get("state", {})
+
+    def shown(model_id, seen):
+        model = state.get(model_id)
+        if model is None or model_id in seen:
+            return
+        seen.add(model_id)
+        st = model.get("state", {})
+        if model.get("model_name") == "OutputModel":
+            yield from st.get("outputs", [])
+        elif model.get("model_name") == "HTMLModel" and st.get("value"):
+            yield {"output_type": "display_data", "metadata": {},
+                   "data": {"text/html": st["value"]}}  # fmt: skip
+        for child in st.get("children", []):
+            yield from shown(str(child).removeprefix("IPY_MODEL_"), seen)
+
+    replaced = 0
+    for cell in nb.cells:
+        outputs = []
+        for o in cell.get("outputs", []):
+            view = o.get("data", {}).get(WIDGET_VIEW)
+            if view is None:
+                outputs.append(o)
+                continue
+            replaced += 1
+            note = {"output_type": "display_data", "metadata": {},
+                    "data": {"text/html": _PANEL_NOTE}}  # fmt: skip
+            for out in (note, *shown(view.get("model_id"), set())):
+                outputs.append(nbformat.from_dict(out))
+        if "outputs" in cell:
+            cell.outputs = outputs
+    nb.metadata.pop("widgets", None)
+    return replaced
+
+
+def _offline_mathjax(out: Path) -> str:
+    """Copy MathJax (the jupyter-server-mathjax package's) next to the pages: the HTML
+    then renders equations without a network.  Returns the URL the pages load it from."""
+    import shutil
+
+    import jupyter_server_mathjax
+
+    src = Path(jupyter_server_mathjax.__file__).resolve().parent / "static"
+    shutil.copytree(src, out / "mathjax", dirs_exist_ok=True)
+    return "mathjax/MathJax.js?config=TeX-AMS_CHTML-full,Safe"
+
+
 def build_html(out: Path, quick: bool = False) -> list[tuple[str, float]]:
-    """Run every notebook and write it as HTML under ``out`` with an index page."""
+    """Run every notebook and write it as HTML under ``out`` with a course page."""
     from nbconvert import HTMLExporter
 
     out.mkdir(parents=True, exist_ok=True)
-    exporter = HTMLExporter()
+    exporter = HTMLExporter(mathjax_url=_offline_mathjax(out))
     done = []
     for src in notebook_sources():
         t0 = time.perf_counter()
         nb = execute(src, quick=quick)
+        static_widgets(nb)
         body, _ = exporter.from_notebook_node(nb)
         (out / (src.stem + ".html")).write_text(body, encoding="utf-8")
         done.append((src.stem, time.perf_counter() - t0))
         print(f"{src.stem}: {done[-1][1]:.1f} s", flush=True)
-    items = "\n".join(
-        f'<li><a href="{html.escape(n)}.html">{html.escape(n.replace("_", " "))}</a>'
-        f" ({t:.0f} s)</li>"
-        for n, t in done
-    )
-    (out / "index.html").write_text(
-        "<!doctype html><html><head><meta charset='utf-8'><title>bldc_course</title></head>"
-        "<body><h1>bldc_course: cascaded position control of a BLDC motor</h1>"
-        f"<ol>{items}</ol></body></html>\n",
-        encoding="utf-8",
-    )
+    (out / "index.html").write_text(course_page(done), encoding="utf-8")
     return done
+
+
+def warm_kernel() -> float:
+    """Compile (or load from numba's cache) every kernel the lectures use: open loop,
+    speed loop and closed loop of both schemes, one candidate and a batch.  Returns the
+    time it took (s).  ``make`` runs it once at set-up, so the first lecture cell does
+    not wait for the compiler."""
+    import numpy as np
+
+    from bldc_course.simulate import run_open_loop, simulate, simulate_speed
+
+    t0 = time.perf_counter()
+    run_open_loop(duty=0.5, duration=0.002)
+    for scheme in ("six-step", "foc"):
+        simulate_speed(scheme, duration=0.002)
+        simulate(scheme, duration=0.05)
+        simulate(scheme, duration=0.05, position_gains=np.array([[300.0, 1000, 0]] * 2))
+    return time.perf_counter() - t0
 
 
 def _main():
     ap = argparse.ArgumentParser(description="run the lecture notebooks")
     ap.add_argument("--html", default="build", help="output folder (default build)")
     ap.add_argument("--quick", action="store_true", help="shrunk run, as under test")
+    ap.add_argument("--warm", action="store_true", help="only compile the kernels, then exit")
     a = ap.parse_args()
+    if a.warm:
+        print(f"simulation kernels ready ({warm_kernel():.0f} s)")
+        return
     before = checkout_state()
     build_html(Path(a.html), quick=a.quick)
     changed = changes(before, checkout_state())
