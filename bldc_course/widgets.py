@@ -520,3 +520,161 @@ def speed_pi_panel(scheme="six-step", gains=None, **kwargs):
     panel = SpeedPIPanel(scheme, gains, **kwargs)
     panel.update()
     return panel
+
+
+# --------------------------------------------------------------------------------------
+# an operating point of the duty-averaged six-step model (lecture 3)
+# --------------------------------------------------------------------------------------
+__all__ += ["OperatingPointPanel", "operating_point_panel"]
+
+
+class OperatingPointPanel:
+    """Dial a six-step operating point (duty, load): linearisation against the simulation.
+
+    Two sliders (``continuous_update=False``). :meth:`update` finds the operating point of
+    the duty-averaged model (:func:`bldc_course.linear.operating_point`), linearises there
+    (:func:`bldc_course.linear.linearise`), and puts the linear response to a duty step
+    of ``step`` over the difference of two switching runs (the operating duty and the
+    stepped one, both from the operating speed, just after a commutation).
+
+    Parameters
+    ----------
+    duty : float
+        Initial duty (-), 0.05 to 0.9.
+    load : float
+        Initial load torque (N m), 0 to 0.05.
+    step : float
+        Duty step (-), default 0.05.
+    duration : float
+        Simulated time after the step (s), default 20 ms.
+    motor, drive : MotorPars, DrivePars, optional
+        Default the paper's motor at 12 V.
+
+    Attributes
+    ----------
+    sliders : dict
+        ``{"duty", "load"}`` -> ``ipywidgets.FloatSlider`` (load in mN m).
+    status : ipywidgets.HTML
+        The operating point and its poles.
+    output : ipywidgets.Output
+        Where the figure is drawn.
+    summary : dict
+        The last update's figures (see :meth:`update`).
+    figure : matplotlib.figure.Figure or None
+        The last figure (:func:`bldc_course.plots.operating_point_view`).
+    widget : ipywidgets.VBox
+        The whole panel.
+    """
+
+    def __init__(self, duty=0.5, load=0.02, *, step=0.05, duration=0.02, motor=None, drive=None):
+        from .params import DrivePars, MotorPars
+
+        self.motor = MotorPars() if motor is None else motor
+        self.drive = DrivePars() if drive is None else drive
+        self.step, self.duration = float(step), float(duration)
+        self.sliders = {
+            "duty": widgets.FloatSlider(value=float(duty), min=0.05, max=0.9, step=0.01,
+                                        description="duty d (-)", continuous_update=False),
+            "load": widgets.FloatSlider(value=1e3 * float(load), min=0.0, max=50.0, step=1.0,
+                                        description="load (mN m)", continuous_update=False),
+        }  # fmt: skip
+        self.status = widgets.HTML()
+        self.output = widgets.Output()
+        self.summary = {}
+        self.figure = None
+        self._busy = False
+        for s in self.sliders.values():
+            s.observe(self._on_slider, names="value")
+        self.widget = widgets.VBox(
+            [widgets.HBox(list(self.sliders.values())), self.status, self.output]
+        )
+
+    def _on_slider(self, change):
+        if not self._busy:
+            self.update()
+
+    def set_point(self, duty, load):
+        """Move the sliders to ``duty`` (-) and ``load`` (N m), update once, return the summary."""
+        self._busy = True
+        try:
+            self.sliders["duty"].value = float(duty)
+            self.sliders["load"].value = 1e3 * float(load)
+        finally:
+            self._busy = False
+        return self.update()
+
+    def update(self):
+        """Find the operating point, linearise, simulate the step, redraw.
+
+        Returns
+        -------
+        dict
+            ``duty`` (-), ``load`` (N m), ``omega`` (rad/s), ``i`` (A) at the operating
+            point; ``poles`` (1/s); ``final_linear``, ``final_switching`` (rad/s, mean
+            speed change over the last quarter); ``switching_over_linear`` (-).
+        """
+        import math
+
+        import control as ct
+
+        from . import linear, plots
+        from .simulate import run_open_loop
+
+        d0 = float(self.sliders["duty"].value)
+        TL = 1e-3 * float(self.sliders["load"].value)
+        sys = linear.six_step_nlsys(self.motor, self.drive)
+        op = linear.operating_point(sys, u={"d": d0}, T_L=TL)
+        lin = linear.linearise(sys, op)
+        p = ct.poles(lin)
+        p = p[np.abs(p) > 1e-6]  # theta's integrator
+        w0 = max(op.x("omega"), 0.0)
+        theta0 = (math.pi / 6 + 1e-3) / self.motor.p
+        run = run_open_loop(duty=[d0, min(d0 + self.step, 1.0)], duration=self.duration,
+                            load_torque=TL, omega0=w0, theta0=theta0, dt_out=1e-5,
+                            motor=self.motor, drive=self.drive)  # fmt: skip
+        dw = run.omega[1] - run.omega[0]
+        sub = lin[lin.output_labels.index("omega"), lin.input_labels.index("d")]
+        y = self.step * np.ravel(ct.step_response(sub, T=run.t).outputs)
+        late = run.t >= 0.75 * self.duration
+        fl, fs = float(np.mean(y[late])), float(np.mean(dw[late]))
+        self.summary = {"duty": d0, "load": TL, "omega": op.x("omega"), "i": op.x("i"),
+                        "poles": p, "final_linear": fl, "final_switching": fs,
+                        "switching_over_linear": fs / fl}  # fmt: skip
+        self.figure = plots.operating_point_view(
+            run.t, dw, y, p, title=f"six-step at d = {d0:.2f}, T_L = {1e3 * TL:.0f} mN m"
+        )
+        with self.output:
+            clear_output(wait=True)
+            display(self.figure)
+        poles_txt = ", ".join(f"{v.real:.0f}{v.imag:+.0f}j" for v in p)
+        self.status.value = (
+            f"operating point: ω = {op.x('omega'):.2f} rad/s, i = {op.x('i'):.4f} A; poles "
+            f"{poles_txt} 1/s; speed change after the step: linear {fl:.2f} rad/s, "
+            f"switching {fs:.2f} rad/s"
+        )
+        return dict(self.summary)
+
+    def _ipython_display_(self):
+        display(self.widget)
+
+
+def operating_point_panel(duty=0.5, load=0.02, **kwargs):
+    """An :class:`OperatingPointPanel`, drawn once: display it as the last line of a cell.
+
+    Parameters
+    ----------
+    duty : float
+        Initial duty (-).
+    load : float
+        Initial load torque (N m).
+    **kwargs
+        ``step``, ``duration``, ``motor``, ``drive`` (see :class:`OperatingPointPanel`).
+
+    Returns
+    -------
+    OperatingPointPanel
+        The panel after its first :meth:`~OperatingPointPanel.update`.
+    """
+    panel = OperatingPointPanel(duty, load, **kwargs)
+    panel.update()
+    return panel

@@ -325,3 +325,44 @@ def objective_map(kp, ki, J, *, pm=None, points=None, path=None, units=("", ""),
     finish(ax, f"speed-PI $k_p$ ({units[0]})", f"speed-PI $k_i$ ({units[1]})", title,
             loc="best")  # fmt: skip
     return fig
+
+
+__all__ += ["operating_point_view"]
+
+
+def operating_point_view(t, switching, linear, poles, *, title=None):
+    """A small duty step at an operating point, and the poles of the linearisation there.
+
+    Parameters
+    ----------
+    t : array_like
+        Time from the step (s).
+    switching : array_like
+        Speed change of the switching simulation (rad/s).
+    linear : array_like
+        Speed change the linear model predicts (rad/s).
+    poles : array_like
+        Poles of the linearisation (1/s, complex).
+    title : str or None
+        Overall title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: speed change (rad/s) against time (ms); right: the poles in the s-plane.
+    """
+    fig, axes = figure(1, 2, width=10.5, height=3.6)
+    ax = axes[0, 0]
+    tm = 1e3 * np.asarray(t, dtype=float)
+    ax.plot(tm, np.asarray(switching, dtype=float), color="C0", lw=1.4, label="switching model")
+    ax.plot(tm, np.asarray(linear, dtype=float), "--", color="k", lw=1.6, label="linear model")
+    finish(ax, TIME_LABEL, "speed change (rad/s)", "duty step of +0.05", loc="best")
+    ax = axes[0, 1]
+    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    ax.plot(p.real, p.imag, "x", ms=9, mew=2, color="C3", label="poles")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    finish(ax, "real part (1/s)", "imaginary part (1/s)", "poles of the linearisation")
+    if title:
+        fig.suptitle(title)
+    return fig
