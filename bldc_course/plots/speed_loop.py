@@ -366,3 +366,46 @@ def operating_point_view(t, switching, linear, poles, *, title=None):
     if title:
         fig.suptitle(title)
     return fig
+
+
+__all__ += ["pi_gains_against_crossover"]
+
+
+def pi_gains_against_crossover(f, sweeps, chosen=None, *, units=None, title=None):
+    """The PI gains that give a phase margin at each crossover, one panel per gain.
+
+    Parameters
+    ----------
+    f : array_like
+        Crossover frequencies (Hz).
+    sweeps : mapping of str to (array_like, array_like, array_like)
+        Label -> ``(kp, ki, ok)`` at each crossover; ``ok`` (bool) marks ``kp, ki >= 0``,
+        the only part drawn.
+    chosen : mapping of str to float or None
+        Label -> the chosen crossover (Hz), marked on both panels.
+    units : mapping of str to (str, str) or None
+        Label -> units of ``kp`` and ``ki``, for the legend.
+    title : str or None
+        Overall title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``kp`` and ``ki`` (log scale, each in its scheme's unit) against crossover (Hz).
+    """
+    f = np.asarray(f, dtype=float)
+    fig, axes = figure(1, 2, width=10.5, height=3.6)
+    for j, (label, (kp, ki, ok)) in enumerate(sweeps.items()):
+        ok = np.asarray(ok, dtype=bool)
+        u = (units or {}).get(label, ("", ""))
+        for a, (g, unit) in enumerate(((kp, u[0]), (ki, u[1]))):
+            g = np.where(ok, np.asarray(g, dtype=float), np.nan)
+            axes[0, a].loglog(f, g, color=f"C{j % 10}", lw=1.4, label=f"{label} ({unit})")
+            if chosen and label in chosen:
+                fc = float(chosen[label])
+                axes[0, a].plot(fc, np.interp(fc, f, g), "o", color=f"C{j % 10}", ms=7)
+    finish(axes[0, 0], "crossover frequency f_c (Hz)", "kp", "proportional gain")
+    finish(axes[0, 1], "crossover frequency f_c (Hz)", "ki", "integral gain (dot: the largest)")
+    if title:
+        fig.suptitle(title)
+    return fig
