@@ -37,7 +37,6 @@ from .params import DrivePars, MotorPars
 
 __all__ = [
     "CurrentPI",
-    "current_loop",
     "design_current_pi",
     "speed_plant",
     "SpeedPI",
@@ -98,30 +97,6 @@ class CurrentPI:
 def _rl_plant(motor: MotorPars):
     """One d-q axis with the cross-coupling and back-EMF decoupled: ``1/(Ls s + R)`` (A/V)."""
     return ct.tf([1.0], [motor.Ls, motor.R], inputs="v", outputs="i", name="axis")
-
-
-def current_loop(motor: MotorPars, drive: DrivePars, pi: CurrentPI, delay_samples: int = 1):
-    """The sampled current loop of one axis, open and closed.
-
-    Parameters
-    ----------
-    motor : MotorPars
-        Motor (``R`` ohm, ``Ls`` H).
-    drive : DrivePars
-        Drive (``f_pwm`` Hz gives ``Ts``).
-    pi : CurrentPI
-        The PI (V/A, V/(A s)).
-    delay_samples : int
-        Computation delay (samples), default 1.
-
-    Returns
-    -------
-    tuple of control.TransferFunction
-        ``(L, T)``: loop ``C z^-n G_zoh`` (-) and closed loop ``i_ref -> i`` (A/A) of the
-        decoupled axis ``1/(Ls s + R)``.
-    """
-    L = discrete_loop(_rl_plant(motor), pi.kp, pi.ki, drive.T_pwm, delay_samples, pi.pi_method)
-    return L, ct.feedback(L, 1)
 
 
 def design_current_pi(
@@ -745,38 +720,6 @@ class SpeedLoopModel:
         m = loop_margins(L)
         m["closed_loop_bandwidth_hz"] = closed_loop_bandwidth(ct.feedback(L, 1))
         return m
-
-    def step(self, kp: float, ki: float, t, amplitude: float = 1.0, reference_lead: int = 0):
-        """Linear speed response to a reference step at ``t = 0``, at the times ``t``.
-
-        Parameters
-        ----------
-        kp : float
-            Proportional gain (duty s/rad or A s/rad).
-        ki : float
-            Integral gain (duty/rad or A/rad).
-        t : array_like
-            Times (s) from the step.
-        amplitude : float
-            Step size (rad/s).
-        reference_lead : int
-            Samples by which the reference is read ahead (-), see :meth:`response`;
-            default 0, the timing of :func:`~bldc_course.simulate.simulate_speed` (reference
-            and measurement sampled at the same instant).
-
-        Returns
-        -------
-        numpy.ndarray
-            Speed change (rad/s): the loop's step response at the sample instants,
-            interpolated linearly between them (no duty or current limit).
-        """
-        t = np.asarray(t, dtype=float)
-        T = ct.feedback(self.loop(kp, ki), 1)
-        n = int(math.ceil(max(float(np.max(t)), 0.0) / self.Ts)) + 2 + int(reference_lead)
-        resp = ct.step_response(T, T=np.arange(n) * self.Ts)
-        y = np.asarray(resp.outputs, dtype=float).reshape(-1)
-        tk = (np.arange(n) - int(reference_lead)) * self.Ts
-        return amplitude * np.interp(t, tk, y, left=0.0)
 
     def response(self, kp: float, ki: float, scenario, reference_lead: int = 0):
         """Linear prediction of a scenario: the speed for its reference and load steps.

@@ -1,5 +1,6 @@
 r"""Linear models of the drive with python-control: averaged plants, operating points,
-linearisation, transfer functions.
+linearisation (the speed-PI design of :mod:`bldc_course.design` is built on them; lecture 3
+writes the same python-control calls in its cells and reads the transfer functions).
 
 The switching simulation resolves every PWM edge; this module keeps only what a linear
 controller design needs, in the form python-control wants (one right-hand side
@@ -70,14 +71,12 @@ position-loop designs in :mod:`bldc_course.design`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
-from .checks import check_real, check_scheme
-from .loops import clean_tf, ss2tf
+from .checks import check_real
 from .params import DrivePars, MotorPars
 
 __all__ = [
@@ -88,14 +87,9 @@ __all__ = [
     "foc_rhs",
     "foc_output",
     "foc_nlsys",
-    "foc_current_controlled_nlsys",
     "OpPoint",
     "operating_point",
     "linearise",
-    "siso_tf",
-    "plant_tfs",
-    "TimeConstants",
-    "time_constants",
 ]
 
 
@@ -311,81 +305,6 @@ def foc_nlsys(motor: MotorPars | None = None, drive: DrivePars | None = None):
     )
 
 
-def _cc_ideal_rhs(t, x, u, params):
-    """Ideal current loop: ``iq = iq_ref``; states ``[omega, theta]``."""
-    omega = x[0]
-    domega = _mechanics(1.5 * params["ke"] * u[0], omega, u[1], params)
-    return np.array([domega, omega])
-
-
-def _cc_ideal_out(t, x, u, params):
-    """Outputs ``[iq, omega, theta, Te]`` of the ideal current-controlled model."""
-    return np.array([u[0], x[0], x[1], 1.5 * params["ke"] * u[0]])
-
-
-def _cc_first_order_rhs(t, x, u, params):
-    """First-order current loop ``diq/dt = w_c (iq_ref - iq)``; states ``[iq, omega, theta]``."""
-    i_q, omega = x[0], x[1]
-    diq = params["w_c"] * (u[0] - i_q)
-    domega = _mechanics(1.5 * params["ke"] * i_q, omega, u[1], params)
-    return np.array([diq, domega, omega])
-
-
-def _cc_first_order_out(t, x, u, params):
-    """Outputs ``[iq, omega, theta, Te]`` of the first-order current-controlled model."""
-    return np.array([x[0], x[1], x[2], 1.5 * params["ke"] * x[0]])
-
-
-def foc_current_controlled_nlsys(
-    motor: MotorPars | None = None,
-    drive: DrivePars | None = None,
-    current_bandwidth_hz: float | None = None,
-):
-    """FOC seen by the speed loop: the q current is the input (``id = 0``).
-
-    Parameters
-    ----------
-    motor : MotorPars, optional
-        Motor (default :class:`~bldc_course.params.MotorPars`).
-    drive : DrivePars, optional
-        Drive (default :class:`~bldc_course.params.DrivePars`), kept in the parameters.
-    current_bandwidth_hz : float, optional
-        ``None`` (default): ideal current loop, ``iq = iq_ref``.  A value ``f_c`` (Hz,
-        > 0): first-order current loop ``diq/dt = 2 pi f_c (iq_ref - iq)``, what the IMC
-        current PI of :func:`design_current_pi` gives when the delay is neglected.
-
-    Returns
-    -------
-    control.NonlinearIOSystem
-        Named ``"foc_cc"``; inputs ``iq_ref`` (A), ``T_L`` (N m); states ``omega``
-        (rad/s), ``theta`` (rad), preceded by ``iq`` (A) for the first-order loop;
-        outputs ``iq``, ``omega``, ``theta``, ``Te`` (N m).
-    """
-    motor = MotorPars() if motor is None else motor
-    drive = DrivePars() if drive is None else drive
-    pars = plant_params(motor, drive)
-    common = dict(inputs=["iq_ref", "T_L"], outputs=["iq", "omega", "theta", "Te"])
-    if current_bandwidth_hz is None:
-        return ct.nlsys(
-            _cc_ideal_rhs,
-            _cc_ideal_out,
-            name="foc_cc",
-            states=["omega", "theta"],
-            params=pars,
-            **common,
-        )
-    check_real("current_bandwidth_hz", current_bandwidth_hz, 0.0, unit="Hz")
-    pars["w_c"] = 2.0 * math.pi * float(current_bandwidth_hz)
-    return ct.nlsys(
-        _cc_first_order_rhs,
-        _cc_first_order_out,
-        name="foc_cc",
-        states=["iq", "omega", "theta"],
-        params=pars,
-        **common,
-    )
-
-
 # ======================================================================================
 # Operating points and linearisation
 # ======================================================================================
@@ -457,12 +376,12 @@ def operating_point(
     Parameters
     ----------
     sys : control.NonlinearIOSystem
-        One of :func:`six_step_nlsys`, :func:`foc_nlsys`,
-        :func:`foc_current_controlled_nlsys`: states include ``theta``, outputs include
-        ``omega`` and ``theta``, and one input is ``T_L``.
+        :func:`six_step_nlsys` or :func:`foc_nlsys` (or a system like them): states
+        include ``theta``, outputs include ``omega`` and ``theta``, and one input is
+        ``T_L``.
     omega : float, optional
-        Required mechanical speed (rad/s).  The control inputs (duty, voltages or
-        current reference) are solved for; for FOC ``id`` is held at ``id0``.
+        Required mechanical speed (rad/s).  The control inputs (duty or voltages) are
+        solved for; for FOC ``id`` is held at ``id0``.
     u : dict, optional
         Instead of ``omega``: the control inputs by name, e.g. ``{"d": 1.0}`` (-) or
         ``{"vd": ..., "vq": ...}`` (V); the speed and currents are solved for.
@@ -573,205 +492,3 @@ def linearise(sys, xe, ue=None):
     if ue is None:
         raise ValueError("ue = None: give the input at the operating point (or an OpPoint)")
     return sys.linearize(np.asarray(xe, float), np.asarray(ue, float), copy_names=True)
-
-
-def siso_tf(lin, inp: str, out: str, tol: float = 1e-8):
-    """Minimal transfer function of one input-output pair of a linear model.
-
-    Modes that do not connect ``inp`` to ``out`` (e.g. the ``theta`` integrator for a
-    speed output) cancel and are removed.
-
-    Parameters
-    ----------
-    lin : control.StateSpace
-        Linear model with named signals.
-    inp : str
-        Input name.
-    out : str
-        Output name.
-    tol : float
-        Relative tolerance of the pole-zero cancellation (-).
-
-    Returns
-    -------
-    control.TransferFunction
-        From ``inp`` to ``out`` (units: output unit per input unit), named
-        ``"inp->out"``.
-    """
-    for name, labels in ((inp, lin.input_labels), (out, lin.output_labels)):
-        if name not in labels:
-            raise ValueError(f"{name!r}: not a signal of {lin.name!r}; allowed are {labels}")
-    sub = lin[lin.output_labels.index(out), lin.input_labels.index(inp)]
-    G = clean_tf(ss2tf(sub), tol)
-    return ct.tf(G.num[0][0], G.den[0][0], G.dt, inputs=inp, outputs=out, name=f"{inp}->{out}")
-
-
-def plant_tfs(
-    motor: MotorPars | None = None,
-    drive: DrivePars | None = None,
-    scheme: str = "six-step",
-    omega0: float = 0.0,
-) -> dict:
-    """The plant transfer functions a speed or current loop is designed on.
-
-    Linearised with :func:`linearise` about :func:`operating_point` at ``omega0``.
-
-    Parameters
-    ----------
-    motor : MotorPars, optional
-        Motor (default :class:`~bldc_course.params.MotorPars`).
-    drive : DrivePars, optional
-        Drive (default :class:`~bldc_course.params.DrivePars`).
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    omega0 : float
-        Operating speed (rad/s), default 0.  The six-step model is linear, so it does
-        not matter there; in FOC it sets the d-q cross-coupling ``p omega0 Ls``.
-
-    Returns
-    -------
-    dict of control.TransferFunction
-        six-step: ``"d->omega"`` (rad/s per unit duty), ``"d->i"`` (A), ``"T_L->omega"``
-        (rad/s per N m), ``"omega->theta"`` (rad per rad/s, i.e. ``1/s``).
-        FOC: ``"vq->iq"`` (A/V), ``"vq->omega"`` (rad/s per V), ``"vd->id"`` (A/V),
-        ``"iq->omega"`` (rad/s per A, ideal current loop), ``"omega->theta"``.
-        ``omega->theta`` is computed as the ratio of the ``theta`` and ``omega``
-        responses and reduces to ``1/s``.
-    """
-    motor = MotorPars() if motor is None else motor
-    drive = DrivePars() if drive is None else drive
-    check_scheme(scheme)
-    if scheme == "six-step":
-        sys = six_step_nlsys(motor, drive)
-        lin = linearise(sys, operating_point(sys, omega0))
-        tfs = {
-            "d->omega": siso_tf(lin, "d", "omega"),
-            "d->i": siso_tf(lin, "d", "i"),
-            "T_L->omega": siso_tf(lin, "T_L", "omega"),
-        }
-        ref = ("d", tfs["d->omega"])
-    else:
-        sys = foc_nlsys(motor, drive)
-        lin = linearise(sys, operating_point(sys, omega0))
-        tfs = {
-            "vq->iq": siso_tf(lin, "vq", "iq"),
-            "vq->omega": siso_tf(lin, "vq", "omega"),
-            "vd->id": siso_tf(lin, "vd", "id"),
-        }
-        cc = foc_current_controlled_nlsys(motor, drive)
-        cc_lin = linearise(cc, operating_point(cc, omega0))
-        tfs["iq->omega"] = siso_tf(cc_lin, "iq_ref", "omega")
-        ref = ("vq", tfs["vq->omega"])
-    G_theta = siso_tf(lin, ref[0], "theta")
-    ratio = clean_tf(G_theta / ref[1], 1e-6)
-    tfs["omega->theta"] = ct.tf(
-        ratio.num[0][0], ratio.den[0][0], inputs="omega", outputs="theta", name="omega->theta"
-    )
-    return tfs
-
-
-@dataclass(frozen=True)
-class TimeConstants:
-    """Time constants of the drive (s) and the characteristic polynomials they give.
-
-    Parameters
-    ----------
-    tau_e : float
-        Electrical time constant ``Ls/R`` (s), the same for six-step (``2Ls/2R``) and
-        for each d-q axis.
-    tau_em : float
-        Six-step electromechanical time constant ``J (2R)/(2 ke)^2`` (s): the speed time
-        constant the motor would have with ``Ls -> 0`` and ``B = 0``.
-    tau_em_foc : float
-        FOC analogue ``J R/(ke (3/2) ke)`` (s): q-axis resistance ``R``, back-EMF
-        constant ``ke``, torque constant ``(3/2) ke``; ``4/3`` of the six-step value.
-    tau_m : float
-        Mechanical time constant ``J/B`` (s), ``inf`` without friction.
-    Ts : float
-        Control sample time ``1/f_pwm`` (s), for comparison.
-    """
-
-    tau_e: float
-    tau_em: float
-    tau_em_foc: float
-    tau_m: float
-    Ts: float
-
-    def char_poly(self, scheme: str = "six-step") -> np.ndarray:
-        """Characteristic polynomial of the voltage-to-speed dynamics, from the constants.
-
-        A DC-equivalent motor with resistance ``R'``, inductance ``L'``, back-EMF
-        constant ``k_v`` and torque constant ``k_t`` (six-step: ``2R, 2Ls, 2ke, 2ke``;
-        FOC q axis: ``R, Ls, ke, 1.5 ke``) has the voltage-to-speed characteristic
-        polynomial ``L' J s^2 + (R' J + L' B) s + R' B + k_t k_v``.  Divided by
-        ``k_t k_v``, with ``tau_e = L'/R'``, ``tau_em = J R'/(k_t k_v)`` and
-        ``b = B/J = 1/tau_m`` (1/s)::
-
-            tau_e tau_em s^2 + tau_em (1 + tau_e b) s + (1 + tau_em b)
-
-        i.e. ``(tau_e s + 1)(tau_m s + 1) + tau_m/tau_em`` scaled by ``tau_em/tau_m``.
-
-        Parameters
-        ----------
-        scheme : str
-            ``"six-step"`` (uses ``tau_em``) or ``"foc"`` (uses ``tau_em_foc``; the
-            q axis at standstill, where the d axis decouples).
-
-        Returns
-        -------
-        numpy.ndarray
-            Coefficients, highest power first (s^2, s, 1; units s^2, s, -).
-        """
-        check_scheme(scheme)
-        tem = self.tau_em if scheme == "six-step" else self.tau_em_foc
-        b = 1.0 / self.tau_m
-        return np.array([self.tau_e * tem, tem * (1.0 + self.tau_e * b), 1.0 + tem * b])
-
-    def poles(self, scheme: str = "six-step") -> np.ndarray:
-        """Roots of :meth:`char_poly` (1/s).
-
-        Parameters
-        ----------
-        scheme : str
-            ``"six-step"`` or ``"foc"``.
-
-        Returns
-        -------
-        numpy.ndarray
-            The two poles (1/s): complex where ``tau_em < 4 tau_e`` (six-step on the
-            default motor), real otherwise (FOC on it: -4369 and -1719 1/s).
-        """
-        return np.roots(self.char_poly(scheme))
-
-
-def time_constants(motor: MotorPars | None = None, drive: DrivePars | None = None):
-    """Electrical and electromechanical time constants of both schemes.
-
-    For the default motor: ``tau_e = Ls/R = 164 us``, six-step ``tau_em = J 2R/(2ke)^2 =
-    0.61 ms``, FOC ``tau_em_foc = J R/(1.5 ke^2) = 0.81 ms``, ``tau_m = J/B = 0.87 s``,
-    ``Ts = 50 us``.  Since ``tau_em < 4 tau_e`` the voltage-to-speed poles are a lightly
-    complex pair (damping ``0.5 sqrt(tau_em/tau_e)`` = 0.96 for six-step), not the
-    "two real time constants" of the textbook approximation.
-
-    Parameters
-    ----------
-    motor : MotorPars, optional
-        Motor (default :class:`~bldc_course.params.MotorPars`).
-    drive : DrivePars, optional
-        Drive (default :class:`~bldc_course.params.DrivePars`); gives ``Ts`` (s).
-
-    Returns
-    -------
-    TimeConstants
-        All in seconds.
-    """
-    motor = MotorPars() if motor is None else motor
-    drive = DrivePars() if drive is None else drive
-    R, Ls, ke, J, B = motor.R, motor.Ls, motor.ke, motor.J, motor.B
-    return TimeConstants(
-        tau_e=Ls / R,
-        tau_em=J * 2.0 * R / (2.0 * ke) ** 2,
-        tau_em_foc=J * R / (1.5 * ke * ke),
-        tau_m=J / B if B > 0 else math.inf,
-        Ts=1.0 / drive.f_pwm,
-    )

@@ -28,7 +28,6 @@ import scipy.signal
 from .checks import check_real, check_samples
 
 __all__ = [
-    "clean_tf",
     "discrete_pi",
     "delay",
     "ss2tf",
@@ -42,38 +41,6 @@ __all__ = [
 ]
 
 PI_METHODS = ("backward", "forward", "tustin")
-
-
-def clean_tf(G, tol=1e-8):
-    """Cancel pole-zero pairs and drop round-off numerator terms of a continuous SISO TF.
-
-    ``ss2tf`` leaves leading numerator coefficients of round-off size (a "zero" at
-    1e20 rad/s); a leading coefficient is dropped when its term is below ``1e-9`` of
-    the numerator at ``1e3`` times the largest pole magnitude.
-
-    Parameters
-    ----------
-    G : control.TransferFunction
-        Continuous SISO transfer function.
-    tol : float
-        Relative tolerance of the pole-zero cancellation (-), scaled by the largest pole.
-    """
-    den = np.atleast_1d(np.asarray(G.den[0][0], float))
-    scale = max(1.0, float(np.max(np.abs(np.concatenate([np.roots(den), [0.0]])))))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", scipy.signal.BadCoefficients)
-        G = G.minreal(tol * scale)
-    num = np.atleast_1d(np.asarray(G.num[0][0], float))
-    den = np.atleast_1d(np.asarray(G.den[0][0], float))
-    W = 1e3 * max(1.0, float(np.max(np.abs(np.concatenate([np.roots(den), [0.0]])))))
-    while num.size > 1:
-        n = num.size - 1
-        terms = np.abs(num) * W ** np.arange(n, -1, -1, dtype=float)
-        if terms[0] < 1e-9 * np.max(terms[1:]):
-            num = num[1:]
-        else:
-            break
-    return ct.tf(num / den[0], den / den[0], G.dt)
 
 
 # ======================================================================================
@@ -167,7 +134,7 @@ def ss2tf(sys):
 
     A discrete numerator's leading coefficient below ``1e-12`` of its largest is the
     round-off of a term that is exactly zero (a delay removes the direct feedthrough)
-    and is removed; continuous ones are cleaned by :func:`clean_tf`.
+    and is removed.
 
     Parameters
     ----------

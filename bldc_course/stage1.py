@@ -40,7 +40,7 @@ the loop's frequency response on a fine grid (checked against
 The shipped gains
 -----------------
 ``bldc_course/defaults.json`` ships the refined gains (:mod:`bldc_course.defaults` reads
-and writes it).  Running the course never writes it: lecture 3 refines the gains and
+and writes it).  Running the course never writes it: lecture 4 refines the gains and
 compares them with the shipped ones.  The file changes only by the explicit command
 ``python -m bldc_course design --write``, which refines both schemes with the settings of
 :data:`DESIGN_REFINEMENT` (:func:`refine_speed_defaults`) and stores gains that differ
@@ -599,14 +599,14 @@ def refine_speed_pi(
 # ======================================================================================
 # The package defaults file
 # ======================================================================================
-#: Settings of :func:`refine_speed_pi` whose gains ``defaults.json`` ships (lecture 3's full
+#: Settings of :func:`refine_speed_pi` whose gains ``defaults.json`` ships (lecture 4's full
 #: run and ``python -m bldc_course design``): a 7 x 7 grid, then at most 80 Nelder-Mead
 #: iterations, on the default :class:`SpeedScenario` and margin floor.
 DESIGN_REFINEMENT = {"grid_points": 7, "maxiter": 80}
 
 
 def refine_speed_defaults(schemes=("six-step", "foc"), *, progress=None) -> dict:
-    """Refine the speed PIs the package ships, as lecture 3's full run does.
+    """Refine the speed PIs the package ships, as lecture 4's full run does.
 
     :func:`refine_speed_pi` from the linear design with :data:`DESIGN_REFINEMENT`, on the
     default motor, drive and :class:`SpeedScenario` (a few seconds per scheme; the first

@@ -99,61 +99,8 @@ def test_operating_point_refuses_ambiguous_request():
 
 
 # ------------------------------------------------------------------------------------
-# Transfer functions and time constants
+# Linearisation (lecture 3 checks the transfer functions, poles and time constants)
 # ------------------------------------------------------------------------------------
-def test_time_constants_reference_figures():
-    tc = lin.time_constants(M, D)
-    assert tc.tau_e == pytest.approx(164e-6, rel=2e-3)
-    assert tc.tau_em == pytest.approx(0.61e-3, rel=5e-3)
-    assert tc.tau_em_foc == pytest.approx(tc.tau_em * 4 / 3, rel=1e-12)
-    assert tc.Ts == TS
-
-
-def test_six_step_poles_are_roots_of_time_constant_polynomial():
-    G = lin.plant_tfs(M, D, "six-step")["d->omega"]
-    tc = lin.time_constants(M, D)
-    got = np.sort_complex(G.poles())
-    want = np.sort_complex(tc.poles("six-step"))
-    assert got.size == 2
-    assert np.allclose(got, want, rtol=1e-7)
-    # and the polynomial written straight from the circuit (DESIGN.md section 1)
-    direct = np.roots([2 * M.Ls * M.J, 2 * M.R * M.J + 2 * M.Ls * M.B, 2 * M.R * M.B + 4 * M.ke**2])
-    assert np.allclose(got, np.sort_complex(direct), rtol=1e-7)
-
-
-def test_foc_standstill_poles_are_roots_of_time_constant_polynomial():
-    G = lin.plant_tfs(M, D, "foc", omega0=0.0)["vq->omega"]
-    tc = lin.time_constants(M, D)
-    assert np.allclose(np.sort_complex(G.poles()), np.sort_complex(tc.poles("foc")), rtol=1e-9)
-
-
-def test_duty_to_speed_dc_gain():
-    G = lin.plant_tfs(M, D, "six-step")["d->omega"]
-    want = D.Vdc * 2 * M.ke / ((2 * M.ke) ** 2 + 2 * M.R * M.B)
-    assert float(np.real(G.dcgain())) == pytest.approx(want, rel=1e-7)
-
-
-def test_iq_to_speed_and_speed_to_position():
-    tfs = lin.plant_tfs(M, D, "foc")
-    s = 2j * np.pi * 37.0
-    want = 1.5 * M.ke / (M.J * s + M.B)
-    assert complex(tfs["iq->omega"](s)) == pytest.approx(want, rel=1e-7)
-    for scheme in ("six-step", "foc"):
-        G = lin.plant_tfs(M, D, scheme)["omega->theta"]
-        assert complex(G(s)) == pytest.approx(1 / s, rel=1e-6)
-
-
-def test_first_order_current_loop_model():
-    f_c = 800.0
-    cc = lin.foc_current_controlled_nlsys(M, D, current_bandwidth_hz=f_c)
-    op = lin.operating_point(cc, 60.0)
-    assert op.u("iq_ref") == pytest.approx(M.B * 60.0 / (1.5 * M.ke), rel=1e-9)
-    G = lin.siso_tf(lin.linearise(cc, op), "iq_ref", "omega")
-    s, wc = 2j * np.pi * 150.0, 2 * np.pi * f_c
-    want = wc / (s + wc) * 1.5 * M.ke / (M.J * s + M.B)
-    assert complex(G(s)) == pytest.approx(want, rel=1e-7)  # finite-difference Jacobian
-
-
 def test_foc_speed_couples_the_axes_in_the_linearisation():
     # at standstill vd does not reach omega; at speed the p omega Ls coupling does
     still = lin.linearise(lin.foc_nlsys(M, D), lin.operating_point(lin.foc_nlsys(M, D), 0.0))
@@ -258,7 +205,8 @@ def test_current_pi_cancels_the_rl_pole_and_meets_its_bandwidth():
 
 def test_current_loop_with_delay_has_margin_and_is_stable():
     pi = design.design_current_pi(M, D)
-    L, T = design.current_loop(M, D, pi)
+    L = loops.discrete_loop(ct.tf([1.0], [M.Ls, M.R]), pi.kp, pi.ki, TS, 1)
+    T = ct.feedback(L, 1)
     m = loops.loop_margins(L)
     assert m["phase_margin_deg"] > 45.0
     assert m["phase_margin_deg"] == pytest.approx(pi.phase_margin_deg)

@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 from types import SimpleNamespace
 
+import control as ct
 import numpy as np
 import pytest
 
@@ -127,17 +128,18 @@ def test_fast_margins_equal_python_control(models, scheme):
     assert pm.shape == (2, 3) and np.allclose(pm, 60.0, atol=0.01)
 
 
-def test_linear_step_and_response_agree(models):
-    """The scenario response with one step and no load is the step response."""
+def test_linear_response_is_the_closed_loop_step(models):
+    """The scenario response with one step and no load is the step response of L/(1 + L)."""
     m = models["six-step"]
     sc = s1.SpeedScenario(steps=((0.002, 10.0),), load_time=0.009, load_torque=0.0,
                           duration=0.01)  # fmt: skip
     t, w = m.response(m.design.kp, m.design.ki, sc)
-    y = m.step(m.design.kp, m.design.ki, t - 0.002, 10.0)
+    T = ct.feedback(m.loop(m.design.kp, m.design.ki), 1)
+    y = 10.0 * np.interp(t - 0.002, t, ct.step_response(T, T=t).outputs, left=0.0)
     np.testing.assert_allclose(w, y, atol=1e-9)
     # reading the reference one sample ahead shifts the response one sample earlier
-    y1 = m.step(m.design.kp, m.design.ki, t - 0.002, 10.0, reference_lead=1)
-    np.testing.assert_allclose(y[1:], y1[:-1], atol=1e-9)
+    _t, w1 = m.response(m.design.kp, m.design.ki, sc, reference_lead=1)
+    np.testing.assert_allclose(w[1:], w1[:-1], atol=1e-9)
 
 
 # --- refinement ----------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Figures of the linear models and the speed loop (lectures 2 and 3): Bode plots, poles,
+"""Figures of the linear models and the speed loop (lectures 3 and 4): Bode plots, poles,
 step responses, the static characteristic, the refinement's runs and objective map."""
 
 from __future__ import annotations
