@@ -109,9 +109,8 @@ print(sys6)
 # With the amplitude-invariant Clarke and Park transforms on the angle of the magnet's d
 # axis, a sinusoidal machine's three phase equations become two, in which the back-EMF is
 # a constant `ke omega` on the q axis and the speed couples the axes through `p omega Ls`.
-# Mind the angle: the package's back-EMF of phase a goes as `sin(theta_e)`, so the flux
-# linkage of phase a is `-(ke/p) cos(theta_e)` and the magnet's d axis lies at
-# `theta_e + pi` (`bldc_course.control.park` uses that angle):
+# (The package's back-EMF of phase a goes as `sin(theta_e)`, which puts the magnet's d
+# axis at `theta_e + pi`; `bldc_course.control.park` uses that angle.)
 #
 # `Ls did/dt = vd - R id + p omega Ls iq`,
 # `Ls diq/dt = vq - R iq - p omega Ls id - ke omega`,
@@ -517,19 +516,15 @@ assert dev < 0.03
 # %% [markdown]
 # What else breaks the linear model, in the order a controller meets it:
 #
-# * **Limits.** The duty is confined to `[-1, 1]` and the FOC voltage vector to the SVPWM
-#   range `|v| <= Vdc/sqrt(3) = 6.9 V`; the linear model extrapolates happily past both
-#   (it predicts 191 rad/s for `d = 1.5`). In closed loop the controller clamps its output
-#   and its integrator: large steps saturate, and the response is then set by the limit.
-# * **Commutation.** Every 60 electrical degrees the torque dips (section 6). The averaged
-#   model knows no angle; the dips are a disturbance at `6 p omega`.
-# * **Discontinuous conduction.** At light load the effective gain from duty to speed is
-#   many times the model's: a speed loop tuned on the linear model is then far more
-#   aggressive than designed (lecture 4).
-# * **Non-sinusoidal back-EMF under FOC.** The trapezoidal motor has 1.216 times the
-#   torque and back-EMF constant the d-q model assumes, plus a torque ripple.
-# * **Speed dependence (FOC).** The linearisation changes with `omega0` through the
-#   cross-coupling; a current loop that decouples the axes removes most of it.
+# * **Limits.** The duty is confined to `[-1, 1]`, the FOC voltage vector to
+#   `|v| <= Vdc/sqrt(3) = 6.9 V`; the linear model extrapolates past both (191 rad/s for
+#   `d = 1.5`). Large steps saturate, and the limit, not the transfer function, sets them.
+# * **Commutation.** Every 60 electrical degrees the torque dips: a disturbance at
+#   `6 p omega` the averaged model cannot know.
+# * **Discontinuous conduction.** At light load the duty-to-speed gain is many times the
+#   model's: a speed loop tuned on the linear model is then more aggressive than designed.
+# * **Non-sinusoidal back-EMF under FOC** (the factor 1.216 above) and the **speed
+#   dependence** of the d-q linearisation through the cross-coupling.
 #
 # ## 8. Dial an operating point
 #
