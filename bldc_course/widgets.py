@@ -544,9 +544,9 @@ class OperatingPointPanel:
     load : float
         Initial load torque (N m), 0 to 0.05.
     step : float
-        Duty step (-), default 0.05.
+        Duty step (-), ``0 < step <= 0.1``, default 0.05.
     duration : float
-        Simulated time after the step (s), default 20 ms.
+        Simulated time after the step (s), ``0 < duration <= 0.2``, default 20 ms.
     motor, drive : MotorPars, DrivePars, optional
         Default the paper's motor at 12 V.
 
@@ -567,11 +567,15 @@ class OperatingPointPanel:
     """
 
     def __init__(self, duty=0.5, load=0.02, *, step=0.05, duration=0.02, motor=None, drive=None):
+        from .checks import check_real
         from .params import DrivePars, MotorPars
 
         self.motor = MotorPars() if motor is None else motor
         self.drive = DrivePars() if drive is None else drive
-        self.step, self.duration = float(step), float(duration)
+        check_real("duty", duty, 0.05, 0.9, lo_open=False)
+        check_real("load", load, 0.0, 0.05, "N m", lo_open=False)
+        self.step = check_real("step", step, 0.0, 0.1)
+        self.duration = check_real("duration", duration, 0.0, 0.2, "s")
         self.sliders = {
             "duty": widgets.FloatSlider(value=float(duty), min=0.05, max=0.9, step=0.01,
                                         description="duty d (-)", continuous_update=False),
@@ -595,6 +599,10 @@ class OperatingPointPanel:
 
     def set_point(self, duty, load):
         """Move the sliders to ``duty`` (-) and ``load`` (N m), update once, return the summary."""
+        from .checks import check_real
+
+        check_real("duty", duty, 0.05, 0.9, lo_open=False)
+        check_real("load", load, 0.0, 0.05, "N m", lo_open=False)
         self._busy = True
         try:
             self.sliders["duty"].value = float(duty)
@@ -629,7 +637,7 @@ class OperatingPointPanel:
         p = p[np.abs(p) > 1e-6]  # theta's integrator
         w0 = max(op.x("omega"), 0.0)
         theta0 = (math.pi / 6 + 1e-3) / self.motor.p
-        run = run_open_loop(duty=[d0, min(d0 + self.step, 1.0)], duration=self.duration,
+        run = run_open_loop(duty=[d0, d0 + self.step], duration=self.duration,
                             load_torque=TL, omega0=w0, theta0=theta0, dt_out=1e-5,
                             motor=self.motor, drive=self.drive)  # fmt: skip
         dw = run.omega[1] - run.omega[0]
@@ -641,7 +649,12 @@ class OperatingPointPanel:
                         "poles": p, "final_linear": fl, "final_switching": fs,
                         "switching_over_linear": fs / fl}  # fmt: skip
         self.figure = plots.operating_point_view(
-            run.t, dw, y, p, title=f"six-step at d = {d0:.2f}, T_L = {1e3 * TL:.0f} mN m"
+            run.t,
+            dw,
+            y,
+            p,
+            step=self.step,
+            title=f"six-step at d = {d0:.2f}, T_L = {1e3 * TL:.0f} mN m",
         )
         with self.output:
             clear_output(wait=True)

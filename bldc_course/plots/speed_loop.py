@@ -330,7 +330,7 @@ def objective_map(kp, ki, J, *, pm=None, points=None, path=None, units=("", ""),
 __all__ += ["operating_point_view"]
 
 
-def operating_point_view(t, switching, linear, poles, *, title=None):
+def operating_point_view(t, switching, linear, poles, *, step=0.05, title=None):
     """A small duty step at an operating point, and the poles of the linearisation there.
 
     Parameters
@@ -343,6 +343,8 @@ def operating_point_view(t, switching, linear, poles, *, title=None):
         Speed change the linear model predicts (rad/s).
     poles : array_like
         Poles of the linearisation (1/s, complex).
+    step : float
+        The duty step (-), for the panel's title.
     title : str or None
         Overall title.
 
@@ -356,7 +358,7 @@ def operating_point_view(t, switching, linear, poles, *, title=None):
     tm = 1e3 * np.asarray(t, dtype=float)
     ax.plot(tm, np.asarray(switching, dtype=float), color="C0", lw=1.4, label="switching model")
     ax.plot(tm, np.asarray(linear, dtype=float), "--", color="k", lw=1.6, label="linear model")
-    finish(ax, TIME_LABEL, "speed change (rad/s)", "duty step of +0.05", loc="best")
+    finish(ax, TIME_LABEL, "speed change (rad/s)", f"duty step of +{step:g}", loc="best")
     ax = axes[0, 1]
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     ax.plot(p.real, p.imag, "x", ms=9, mew=2, color="C3", label="poles")
