@@ -1,4 +1,4 @@
-"""Figures of the linear models and the speed loop (lectures 2 and 3): Bode plots, poles,
+"""Figures of the linear models and the speed loop (lectures 3 and 4): Bode plots, poles,
 step responses, the static characteristic, the refinement's runs and objective map."""
 
 from __future__ import annotations
@@ -324,4 +324,90 @@ def objective_map(kp, ki, J, *, pm=None, points=None, path=None, units=("", ""),
     ax.set_yscale("log")
     finish(ax, f"speed-PI $k_p$ ({units[0]})", f"speed-PI $k_i$ ({units[1]})", title,
             loc="best")  # fmt: skip
+    return fig
+
+
+__all__ += ["operating_point_view"]
+
+
+def operating_point_view(t, switching, linear, poles, *, step=0.05, title=None):
+    """A small duty step at an operating point, and the poles of the linearisation there.
+
+    Parameters
+    ----------
+    t : array_like
+        Time from the step (s).
+    switching : array_like
+        Speed change of the switching simulation (rad/s).
+    linear : array_like
+        Speed change the linear model predicts (rad/s).
+    poles : array_like
+        Poles of the linearisation (1/s, complex).
+    step : float
+        The duty step (-), for the panel's title.
+    title : str or None
+        Overall title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: speed change (rad/s) against time (ms); right: the poles in the s-plane.
+    """
+    fig, axes = figure(1, 2, width=10.5, height=3.6)
+    ax = axes[0, 0]
+    tm = 1e3 * np.asarray(t, dtype=float)
+    ax.plot(tm, np.asarray(switching, dtype=float), color="C0", lw=1.4, label="switching model")
+    ax.plot(tm, np.asarray(linear, dtype=float), "--", color="k", lw=1.6, label="linear model")
+    finish(ax, TIME_LABEL, "speed change (rad/s)", f"duty step of +{step:g}", loc="best")
+    ax = axes[0, 1]
+    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    ax.plot(p.real, p.imag, "x", ms=9, mew=2, color="C3", label="poles")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    finish(ax, "real part (1/s)", "imaginary part (1/s)", "poles of the linearisation")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+__all__ += ["pi_gains_against_crossover"]
+
+
+def pi_gains_against_crossover(f, sweeps, chosen=None, *, units=None, title=None):
+    """The PI gains that give a phase margin at each crossover, one panel per gain.
+
+    Parameters
+    ----------
+    f : array_like
+        Crossover frequencies (Hz).
+    sweeps : mapping of str to (array_like, array_like, array_like)
+        Label -> ``(kp, ki, ok)`` at each crossover; ``ok`` (bool) marks ``kp, ki >= 0``,
+        the only part drawn.
+    chosen : mapping of str to float or None
+        Label -> the chosen crossover (Hz), marked on both panels.
+    units : mapping of str to (str, str) or None
+        Label -> units of ``kp`` and ``ki``, for the legend.
+    title : str or None
+        Overall title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``kp`` and ``ki`` (log scale, each in its scheme's unit) against crossover (Hz).
+    """
+    f = np.asarray(f, dtype=float)
+    fig, axes = figure(1, 2, width=10.5, height=3.6)
+    for j, (label, (kp, ki, ok)) in enumerate(sweeps.items()):
+        ok = np.asarray(ok, dtype=bool)
+        u = (units or {}).get(label, ("", ""))
+        for a, (g, unit) in enumerate(((kp, u[0]), (ki, u[1]))):
+            g = np.where(ok, np.asarray(g, dtype=float), np.nan)
+            axes[0, a].loglog(f, g, color=f"C{j % 10}", lw=1.4, label=f"{label} ({unit})")
+            if chosen and label in chosen:
+                fc = float(chosen[label])
+                axes[0, a].plot(fc, np.interp(fc, f, g), "o", color=f"C{j % 10}", ms=7)
+    finish(axes[0, 0], "crossover frequency f_c (Hz)", "kp", "proportional gain")
+    finish(axes[0, 1], "crossover frequency f_c (Hz)", "ki", "integral gain (dot: the largest)")
+    if title:
+        fig.suptitle(title)
     return fig
