@@ -20,6 +20,7 @@ __all__ = [
     "energy_bands",
     "objective_shifts",
     "candidate_view",
+    "ranked_points",
 ]
 
 _IAE_LABEL = r"$f_1$ = IAE of position (rad s)"
@@ -615,4 +616,62 @@ def candidate_view(result, run=None, *, title=None):
         _limits(axf, np.vstack(pts))
         axf.ticklabel_format(axis="x", style="plain", useOffset=False)
         finish(axf, _IAE_LABEL, _THD_LABEL, "Against the front")
+    return fig
+
+
+def ranked_points(F, rank, crowding, *, names=None, survivors=None, title=None):
+    """A small population sorted into fronts: rank and crowding distance of every point
+    (lecture 5's worked example and its panel).
+
+    Parameters
+    ----------
+    F : array_like, shape (n, 2)
+        Objective values [f1, f2] of the points (any units, minimised).
+    rank : array_like of int, shape (n,)
+        Front of each point, 1 = non-dominated.
+    crowding : array_like, shape (n,)
+        Crowding distance of each point within its front (-), ``inf`` at the ends.
+    names : sequence of str, optional
+        A label per point; default ``"1"``, ``"2"``, ...
+    survivors : array_like of int, optional
+        Indices of the points that survive truncation: drawn filled, the others hollow.
+    title : str, optional
+        Title of the axes.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        f2 against f1; each front a colour, joined as a staircase (the region it
+        dominates), each point labelled with its name and crowding distance.
+    """
+    F = np.asarray(F, dtype=float).reshape(-1, 2)
+    rank = np.asarray(rank, dtype=int).reshape(-1)
+    cd = np.asarray(crowding, dtype=float).reshape(-1)
+    if not (len(F) == len(rank) == len(cd)) or len(F) == 0:
+        raise ValueError(f"F, rank, crowding: {len(F)}, {len(rank)}, {len(cd)} points; "
+                         "need the same number, at least one")  # fmt: skip
+    names = [str(i + 1) for i in range(len(F))] if names is None else [str(n) for n in names]
+    keep = np.zeros(len(F), dtype=bool)
+    if survivors is not None:
+        keep[np.asarray(survivors, dtype=int)] = True
+    fig, axes = figure(width=7.5, height=5.0)
+    ax = axes[0, 0]
+    for r in np.unique(rank):
+        idx = np.flatnonzero(rank == r)
+        o = idx[np.argsort(F[idx, 0], kind="stable")]
+        color = f"C{(r - 1) % 10}"
+        ax.step(F[o, 0], F[o, 1], where="post", color=color, lw=1.0, alpha=0.6)
+        for i in o:
+            filled = survivors is None or keep[i]
+            ax.plot(F[i, 0], F[i, 1], "o", ms=9, color=color,
+                    mfc=color if filled else "none", mew=1.8)  # fmt: skip
+            txt = "inf" if np.isinf(cd[i]) else f"{cd[i]:.3g}"
+            ax.annotate(f"{names[i]}: CD {txt}", (F[i, 0], F[i, 1]), textcoords="offset points",
+                        xytext=(6, 5), fontsize="small", color=color)  # fmt: skip
+        ax.plot([], [], "o", color=color, label=f"front {r} ({idx.size})")
+    if survivors is not None:
+        ax.plot([], [], "o", color="0.4", mfc="none", mew=1.8, label="dropped by truncation")
+    _limits(ax, F, margin=0.2)
+    finish(ax, "$f_1$ (-)", "$f_2$ (-)", title or "Fronts by rank; crowding distance CD",
+           loc="upper right")  # fmt: skip
     return fig
