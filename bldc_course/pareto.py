@@ -1,9 +1,9 @@
-"""Pareto tools of the tuning: dominance, non-dominated sorting, crowding distance,
-hypervolume, and the archive of non-dominated candidates a run keeps.
+"""Pareto tools of the tuning: hypervolume, the non-dominated mask, the archive of
+non-dominated candidates a run keeps, and the choice of boundary and knee solutions.
 
-:func:`non_dominated_fronts` and :func:`crowding_distance` are the readable versions of
-what pymoo's NSGA-II does in steps 4 and 5 (lecture 5 computes them by hand and compares
-them with pymoo); :func:`hypervolume` measures a front against a reference point. All
+Non-dominated sorting and the crowding distance are pymoo's (``NonDominatedSorting``,
+``calc_crowding_distance``); lecture 5 writes both by hand in its cells and checks them
+against pymoo. :func:`hypervolume` measures a front against a reference point. All
 minimise every objective; ``F`` is an array of points x objectives.
 """
 
@@ -17,8 +17,6 @@ import numpy as np
 __all__ = [
     "Choice",
     "select_solutions",
-    "non_dominated_fronts",
-    "crowding_distance",
     "hypervolume",
     "non_dominated_mask",
     "front_order",
@@ -61,110 +59,8 @@ def check_ref_point(ref):
 
 
 # ======================================================================================
-# Worked-example helpers (notebook 4 computes these by hand and compares with pymoo)
+# Hypervolume
 # ======================================================================================
-def _dominates(a, b):
-    """True if point ``a`` Pareto-dominates ``b`` (minimisation)."""
-    return bool(np.all(a <= b) and np.any(a < b))
-
-
-def non_dominated_fronts(F):
-    """Fast non-dominated sorting (Deb et al. 2002): the fronts ``F1, F2, ...`` of ``F``.
-
-    ``a`` dominates ``b`` if ``a`` is no worse in every objective and better in at least
-    one (all objectives minimised). For every point ``p`` the algorithm counts how many
-    points dominate it (``n_p``) and lists the points it dominates (``S_p``). The points
-    with ``n_p = 0`` form ``F1``; removing them (decrementing ``n_q`` for each ``q`` in their
-    ``S_p``) exposes ``F2``, and so on. Equal points do not dominate each other, so they
-    share a front. Cost ``O(M N^2)`` comparisons, as the paper states.
-
-    Equals ``pymoo.util.nds.non_dominated_sorting.NonDominatedSorting().do(F)`` (which
-    calls moocore's ``pareto_rank`` in pymoo 0.6.2), front by front.
-
-    Parameters
-    ----------
-    F : array_like, shape (n, m)
-        Objective values (any units), finite; one row per point.
-
-    Returns
-    -------
-    list of numpy.ndarray
-        Index arrays into the rows of ``F``, ``F1`` first, each sorted ascending; every
-        row appears in exactly one front. Empty list for ``n = 0``.
-    """
-    F = objective_matrix("F", F)
-    n = len(F)
-    dominated_by_p = [[] for _ in range(n)]  # S_p
-    n_dominating = np.zeros(n, dtype=int)  # n_p
-    for p in range(n):
-        for q in range(n):
-            if _dominates(F[p], F[q]):
-                dominated_by_p[p].append(q)
-            elif _dominates(F[q], F[p]):
-                n_dominating[p] += 1
-    fronts = []
-    current = [p for p in range(n) if n_dominating[p] == 0]
-    while current:
-        fronts.append(np.array(sorted(current), dtype=int))
-        following = []
-        for p in current:
-            for q in dominated_by_p[p]:
-                n_dominating[q] -= 1
-                if n_dominating[q] == 0:
-                    following.append(q)
-        current = following
-    return fronts
-
-
-def crowding_distance(F, mean=False):
-    r"""Crowding distance of the points of one front (the paper's eq., with boundaries).
-
-    For each objective ``k`` the points are sorted by ``f_k`` (stable sort: ties keep
-    their row order) and, for an interior point ``i`` of that order::
-
-        CD_i += |f_k(i+1) - f_k(i-1)| / |f_k,max - f_k,min|
-
-    The paper prints only this interior sum. NSGA-II (Deb et al. 2002) also gives the two
-    boundary points of every objective an *infinite* distance, so the extremes of the
-    front always survive truncation; this function does that, as pymoo does. An objective
-    with no spread (``f_k,max = f_k,min``) adds nothing, not even to its boundaries
-    (pymoo's rule too; Deb's paper leaves the case open).
-
-    pymoo 0.6.2 (``pymoo.operators.survival.rank_and_crowding.metrics
-    .calc_crowding_distance``, the ``"cd"`` of NSGA2's ``RankAndCrowding``) returns the same
-    distances divided by the number of objectives ``m`` (``mean=True`` here), which does
-    not change any ranking. Its survival wrapper returns ``inf`` for every point of a front
-    of <= 2 points.
-
-    Parameters
-    ----------
-    F : array_like, shape (n, m)
-        Objective values of the points of one front (any units), finite.
-    mean : bool
-        Divide by ``m``, as pymoo does (default False: the paper's sum).
-
-    Returns
-    -------
-    numpy.ndarray, shape (n,)
-        Crowding distance (-, normalised), ``inf`` at the boundaries.
-    """
-    F = objective_matrix("F", F)
-    n, m = F.shape
-    cd = np.zeros(n)
-    for k in range(m):
-        order = np.argsort(F[:, k], kind="stable")
-        f = F[order, k]
-        span = f[-1] - f[0] if n else 0.0
-        if span == 0.0:
-            continue
-        cd[order[0]] = np.inf
-        cd[order[-1]] = np.inf
-        cd[order[1:-1]] += (f[2:] - f[:-2]) / span
-    if mean and m:
-        cd = cd / m
-    return cd
-
-
 def hypervolume(F, ref):
     """Exact 2-D hypervolume (area) dominated by ``F`` and bounded by ``ref``.
 

@@ -12,13 +12,7 @@ import pytest
 
 from bldc_course import runs, tuning
 from bldc_course.objectives import PENALTY_IAE, PENALTY_THD
-from bldc_course.pareto import (
-    Choice,
-    crowding_distance,
-    hypervolume,
-    non_dominated_fronts,
-    select_solutions,
-)
+from bldc_course.pareto import Choice, hypervolume, select_solutions
 from bldc_course.runs import load_run, save_run
 from bldc_course.tuning import PositionPIDProblem, TuningRun, make_evaluator, tune
 
@@ -225,7 +219,9 @@ def test_archive_holds_every_nondominated_feasible_evaluation(fail_run):
     assert sorted(map(tuple, Fo[nd])) == sorted(map(tuple, r.archive_F))
 
 
-# --- worked-example helpers against pymoo ----------------------------------------------
+# --- the hypervolume against pymoo -------------------------------------------------------
+# (non-dominated sorting and the crowding distance are pymoo's; lecture 5 writes them by
+# hand and checks them against pymoo in its cells)
 def random_F(rng, trial):
     n = int(rng.integers(1, 30))
     if trial % 2:  # coarse integers: many ties and duplicates
@@ -233,58 +229,10 @@ def random_F(rng, trial):
     return rng.random((n, 2))
 
 
-def test_hand_example():
+def test_hypervolume_hand_example():
     F = np.array([[1.0, 5.0], [2.0, 3.0], [4.0, 1.0], [3.0, 4.0], [5.0, 5.0]])
-    fronts = non_dominated_fronts(F)
-    assert [f.tolist() for f in fronts] == [[0, 1, 2], [3], [4]]
-    cd = crowding_distance(F[fronts[0]])
-    # middle point: (4 - 1)/(4 - 1) + (5 - 1)/(5 - 1) = 2 ; boundaries infinite
-    np.testing.assert_array_equal(cd, [np.inf, 2.0, np.inf])
-    np.testing.assert_array_equal(crowding_distance(F[fronts[0]], mean=True), [np.inf, 1, np.inf])
-    # rectangles (6-1)(6-5) + (6-2)(5-3) + (6-4)(3-1) = 5 + 8 + 4
+    # rectangles (6-1)(6-5) + (6-2)(5-3) + (6-4)(3-1) = 5 + 8 + 4; [3, 4], [5, 5] dominated
     assert hypervolume(F, [6.0, 6.0]) == 17.0
-
-
-def test_non_dominated_fronts_equal_pymoo():
-    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-
-    rng = np.random.default_rng(0)
-    for trial in range(60):
-        F = random_F(rng, trial)
-        ours = non_dominated_fronts(F)
-        theirs = NonDominatedSorting().do(F)
-        assert len(ours) == len(theirs)
-        for a, b in zip(ours, theirs, strict=True):
-            assert np.array_equal(a, np.sort(b))
-        assert np.array_equal(np.sort(np.concatenate(ours)), np.arange(len(F)))
-
-
-def test_crowding_distance_equals_pymoo():
-    from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
-
-    rng = np.random.default_rng(1)
-    n_ties = 0
-    for trial in range(80):
-        F = random_F(rng, trial)
-        for front in non_dominated_fronts(F) + [np.arange(len(F))]:
-            Ff = F[front]
-            n_ties += len(np.unique(Ff[:, 0])) < len(Ff)
-            ours = crowding_distance(Ff, mean=True)
-            theirs = calc_crowding_distance(Ff)
-            assert np.array_equal(np.isinf(ours), np.isinf(theirs)), (Ff, ours, theirs)
-            fin = np.isfinite(ours)
-            np.testing.assert_allclose(ours[fin], theirs[fin], rtol=1e-12, atol=1e-15)
-            np.testing.assert_allclose(crowding_distance(Ff)[fin], 2 * theirs[fin], rtol=1e-12)
-    assert n_ties > 10  # ties were really exercised
-
-
-def test_crowding_distance_boundaries_and_degenerate_cases():
-    assert np.all(np.isinf(crowding_distance([[0.0, 1.0], [1.0, 0.0]])))
-    np.testing.assert_array_equal(crowding_distance([[1.0, 1.0]]), [0.0])
-    # no spread in f2: f2 adds nothing; f1 boundaries still infinite
-    np.testing.assert_array_equal(
-        crowding_distance([[0.0, 1.0], [1.0, 1.0], [3.0, 1.0]]), [np.inf, 1.0, np.inf]
-    )
 
 
 def test_hypervolume_equals_pymoo():
@@ -300,11 +248,9 @@ def test_hypervolume_equals_pymoo():
     assert hypervolume([[2.0, 0.0]], [1.0, 1.0]) == 0.0
 
 
-def test_helpers_refuse_non_finite():
+def test_hypervolume_refuses_non_finite():
     with pytest.raises(ValueError, match="NaN or inf"):
-        non_dominated_fronts([[0.0, np.nan]])
-    with pytest.raises(ValueError, match="NaN or inf"):
-        crowding_distance([[0.0, np.inf], [1.0, 0.0]])
+        hypervolume([[0.0, np.inf], [1.0, 0.0]], [2.0, 2.0])
     with pytest.raises(ValueError, match="ref_point"):
         hypervolume([[0.0, 0.0]], [1.0, np.nan])
     with pytest.raises(ValueError, match="2 \\(objectives\\)"):
