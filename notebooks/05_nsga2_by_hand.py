@@ -28,7 +28,6 @@
 #
 # ## Learning goals
 # After this lecture you can
-#
 # 1. name NSGA-II's seven steps as the paper lists them, say where each happens in
 #    pymoo, and explain the paper's slip with `Q0` and `R0`;
 # 2. decide by the definition whether one point dominates another, and sort a set of
@@ -105,6 +104,7 @@ P0 = algorithm.ask()  # step 1: the initial population
 algorithm.evaluator.eval(zdt1, P0)  # step 3 for it
 algorithm.tell(infills=P0)
 P_t = algorithm.pop.get("X").copy()  # the parents
+F_parents = algorithm.pop.get("F").copy()
 
 Q_t = algorithm.ask()  # step 2: N children
 algorithm.evaluator.eval(zdt1, Q_t)
@@ -342,6 +342,20 @@ print("survivors (pymoo RankAndCrowding):", ", ".join(names[i] for i in kept_pym
 # Check: step 6 by hand equals pymoo's survival; A (the most crowded) and D are dropped.
 assert kept_pymoo == survivors_hand
 assert names.index("A") not in kept_pymoo and names.index("D") not in kept_pymoo
+
+# %% [markdown]
+# The same steps 4-6 by hand on the ZDT1 generation of section 1: the union `R_t` of the
+# ten parents and ten children, cut back to ten, must be the population pymoo kept.
+
+# %%
+R_t = np.vstack([F_parents, Q_t.get("F")])  # 2N points: parents and children
+kept_zdt1 = survive(R_t, N)
+assert len(R_t) == 2 * N
+assert sorted(map(tuple, R_t[kept_zdt1])) == sorted(map(tuple, algorithm.pop.get("F"))), (
+    "steps 4-6 by hand keep other points than pymoo"
+)
+print(f"by hand: {sum(i < N for i in kept_zdt1)} parents and {sum(i >= N for i in kept_zdt1)} "
+      "children survive, as in pymoo")  # fmt: skip
 
 # %% [markdown]
 # *Study question.* Move `H` to `(3.2, 5.8)`, close to `A`. Which point of `F2` is

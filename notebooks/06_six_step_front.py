@@ -19,18 +19,16 @@
 # # Lecture 6 — The six-step front
 #
 # **Aim.** Run the paper's stage 2 on the six-step drive: NSGA-II tunes the position PID
-# `[kp, ki, kd]` of the cascade for two objectives, the IAE of the position (f1) and the
-# torque distortion (f2). The run is written here as pymoo's own call, a `Problem` whose
-# evaluation simulates the switching drive, `NSGA2(pop_size=10)` and `minimize`, in a
-# search box taken from the linear analysis. Before the run we compute how small f1 can
-# possibly be; after it we read the front (the paper's Fig. 6), its hypervolume per
-# generation, the boundary and knee solutions and their responses (Figs. 8 and 9), and
-# ask what the two objectives really measure. Since one run is one draw of a random
-# search, the front's features are then given as ranges over ten seeds.
+# `[kp, ki, kd]` for two objectives, the IAE of the position (f1) and the torque
+# distortion (f2), written as pymoo's own `minimize` call on a `Problem` that simulates
+# the switching drive, in a search box taken from the linear analysis. We compute how
+# small f1 can possibly be, read the front (the paper's Fig. 6), its hypervolume, the
+# boundary and knee solutions (Figs. 8 and 9), correct a common reading of the cascade's
+# integrators, ask what f2 really measures, and give the front's features as ranges over
+# ten seeds, since one run is one draw of a random search.
 #
 # ## Learning goals
 # After this lecture you can
-#
 # 1. write an NSGA-II tuning as pymoo's `minimize` call around a simulation, with a
 #    callback that records what each generation did;
 # 2. justify the search box of the position PID from the speed loop's bandwidth;
@@ -87,10 +85,9 @@ np.set_printoptions(precision=5, suppress=True)
 # %% [markdown]
 # ## 1. The problem: one simulation per candidate
 #
-# In lecture 5 the points to sort were given. Here each point is a gain set, and its two
-# objectives come from a closed-loop simulation of the six-step cascade (the switching
-# inverter, the speed PI of lecture 4, the position PID under test) tracking the
-# reference `trajectory`:
+# Each candidate is a gain set; its two objectives come from a closed-loop simulation of
+# the six-step cascade (switching inverter, the speed PI of lecture 4, the position PID
+# under test) tracking the reference `trajectory`:
 #
 # * **f1** = IAE = `∫ |θ_ref - θ| dt` over the 0.6 s run (rad s);
 # * **f2** = the torque distortion `sqrt(E_high / E_low)`: the torque's energy above
@@ -98,11 +95,10 @@ np.set_printoptions(precision=5, suppress=True)
 #   for a torque that has no fundamental (section 9 asks what it measures).
 #
 # `make_evaluator` prepares that simulation once and returns a function `X -> (f1, f2,
-# failed)` that simulates a whole population in one batched call. `PositionPIDProblem`
-# wraps it as a pymoo `Problem` with three variables, two objectives and one
-# constraint: a candidate whose simulation fails (diverges, or never moves the rotor) is
-# given finite penalty objectives and `G = +1`, so pymoo ranks it after every feasible
-# candidate instead of letting a NaN spoil the sorting. Its evaluation is short:
+# failed)` for a whole population (one batched call). `PositionPIDProblem` wraps it as a
+# pymoo `Problem`: three variables, two objectives, one constraint. A candidate whose
+# simulation fails gets finite penalty objectives and `G = +1`, so pymoo ranks it after
+# every feasible one instead of letting a NaN spoil the sorting:
 
 # %%
 print(inspect.getsource(PositionPIDProblem._evaluate))
@@ -110,9 +106,8 @@ print(inspect.getsource(PositionPIDProblem._evaluate))
 # %% [markdown]
 # ## 2. The search box, from the linear analysis
 #
-# NSGA-II searches only where it is told to. `default_position_bounds` derives the box
-# from the closed speed loop of lecture 4, so that the outer loop stays slower than the
-# inner one:
+# `default_position_bounds` derives the box from the closed speed loop of lecture 4, so
+# that the outer loop stays slower than the inner one:
 #
 # * Up to the speed bandwidth `w_s` the closed speed loop is `T_w ≈ 1` and the position
 #   loop sees `P ≈ 1/s`; with a P controller it crosses over near `w = kp`. The box puts
@@ -123,8 +118,8 @@ print(inspect.getsource(PositionPIDProblem._evaluate))
 #   below 1 up to and beyond `w_s`, or it would fight the speed loop:
 #   `kd_max = (1/3) / max |D P|`.
 #
-# The lower bounds are 0. The box is a box: some corners (no `kp`, or a large `ki` on a
-# small `kp`) are badly damped or fail, and the objectives must penalise them, not crash.
+# The lower bounds are 0. Some corners (no `kp`) swing or fail; the objectives must
+# penalise them, not crash.
 
 # %%
 bounds = default_position_bounds(SCHEME, motor)
@@ -180,10 +175,9 @@ assert iae_floor <= f1_c[stiff].min() <= 1.05 * iae_floor
 assert math.isclose(iae_floor, 0.162, rel_tol=0.01)  # the number the text quotes
 
 # %% [markdown]
-# The stiffest gains of the box already come within a few per cent of the floor. So
-# every sensible candidate has an f1 between 0.162 rad s and a few per cent more: the
-# whole front will be a sliver in f1, and differences of a tenth of a per cent in f1
-# are what NSGA-II trades against f2.
+# The stiffest gains of the box already come within a few per cent of the floor: the fast
+# end of any front will lie there, and what NSGA-II trades against f2 is how far beyond
+# it a solution may be.
 #
 # ## 4. The run, as pymoo's own call
 #
@@ -276,13 +270,11 @@ print(
 )
 
 # %% [markdown]
-# The fast end of the front lies a few per cent above the floor `sum d²/(2 w_max)`:
-# there the IAE is decided by the speed limit, not by the gains. The front's width in f1
-# is the run's (section 10: from a fifth of a per cent to about twice its fast end's f1,
-# over ten seeds); what the gains decide is how the rotor *arrives*: braking late and
-# hard (large `kp`, solution 1) or earlier and softer, and at the slow end with
-# overshoot. The right panel shows every feasible candidate the run evaluated, coloured
-# by generation: the search closes in on the floor within a few generations.
+# The fast end lies a few per cent above the floor: there the speed limit decides the
+# IAE, not the gains. The front's width in f1 is the run's (section 10). What the gains
+# decide is how the rotor *arrives*: braking late and hard (large `kp`, solution 1) or
+# earlier and softer, at the slow end with overshoot. The right panel shows every
+# feasible candidate evaluated, coloured by generation.
 #
 # ## 6. Hypervolume per generation
 #
@@ -308,10 +300,9 @@ print(f"population-front dips: {dips} of {len(hv_run.generations) - 1} generatio
 # %% [markdown]
 # ## 7. Three solutions: the boundaries and the knee (Figs. 8 and 9)
 #
-# The paper picks the two boundary solutions and a knee from Fig. 6 "due to the narrow
-# spread of both fitness values". `select_solutions` does the same: the smallest f1
-# (solution 1), the smallest f2 (the last solution, `m`) and a knee, found by pymoo's
-# `HighTradeoffPoints` on the front normalised to `[0, 1]` in both objectives (a point
+# The paper picks the two boundary solutions and a knee from Fig. 6. `select_solutions`
+# does the same: the smallest f1 (solution 1), the smallest f2 (the last) and a knee,
+# found by pymoo's `HighTradeoffPoints` on the front normalised to `[0, 1]` (a point
 # whose trade-off with its neighbours stands out). We simulate the three again.
 
 # %%
@@ -336,9 +327,8 @@ plots.torque_profiles(
 )
 
 # %% [markdown]
-# The black line in each torque panel is the part of the torque at or below the cutoff
-# of f2 (50 Hz): what f2 counts as *demanded* torque; everything around it counts as
-# distortion.
+# The black line in each torque panel is the torque below f2's cutoff (50 Hz), what f2
+# counts as *demanded*; everything around it counts as distortion.
 #
 # To compare the responses with the paper's words we measure, for every move after the
 # first: the settling time (the error stays inside 2 % of the move, at least 1 mrad; a
@@ -374,22 +364,24 @@ display(Markdown("\n".join(rows)))
 # band split of a step-reference torque):
 #
 # * *"Solution 1, with its faster response, is well-suited for ... quick positioning."*
-#   Solution 1 (min f1) settles no slower than the min-f2 solution: **holds** (f1 rewards
-#   a quick arrival).
-# * *"Similarities between Solutions 1 and 6, with Solution 6 exhibiting slightly improved
-#   damping after the transition."* The min-f2 end has the *smaller* ζ and overshoots
-#   more: its torque keeps oscillating where solution 1's is a short braking pulse, yet
-#   it has the lowest f2 (section 9 shows why). **Refuted**, on every seed of section 10.
-# * *"Solution 6, which exhibits the lowest steady-state error, is ideal for precision
-#   instruments."* The error at the end of a hold is not what the end of the front is
-#   chosen by; the least damped solution is the one most likely still to be moving.
+#   Solution 1 (min f1) settles no slower than the min-f2 end: **holds**.
+# * *"... Solution 6 exhibiting slightly improved damping after the transition."* The
+#   min-f2 end has the *smaller* ζ and overshoots more; its torque keeps oscillating
+#   where solution 1's is a short braking pulse, yet its f2 is the lowest (section 9
+#   shows why). **Refuted**, on every seed of section 10.
+# * *"Solution 6, which exhibits the lowest steady-state error ..."* In this run both ends
+#   finish the final hold within a micro-radian (the table): both errors are zero for any
+#   purpose, so the run neither confirms nor refutes it. On some seeds (section 10) the
+#   min-f2 end is still swinging at the end, tens of mrad off: there it is **refuted**.
 #   Which integrator removes a steady error is the subject of the next section.
 
 # %%
 # Checks on this run: the fastest-arriving solution settles no slower than the softest
-# and ends the hold within 1 mrad; on the converged front the min-f2 end is the less damped.
+# and ends the hold within 1 mrad; on the converged front the min-f2 end is the less
+# damped, and both ends' final errors are below a micro-radian (as the text says).
 assert fig3[0, 0] <= fig3[2, 0] and fig3[0, 2] < 1e-3
 if not QUICK:
+    assert np.all(fig3[[0, 2], 2] < 1e-6)
     assert fig3[2, 3] < fig3[0, 3] and fig3[2, 1] > fig3[0, 1]
 
 # %% [markdown]
@@ -419,16 +411,14 @@ assert err["speed PI"][1] < 1e-4
 assert err["speed P only"][1] > 100 * err["speed PI"][1]
 
 # %% [markdown]
-# The speed PI's integrator rejects the constant load. In steady state the rotor is at
-# rest, `w = 0`, and the speed PI's integrator only stops changing when its input, `w_ref
-# - w = kp e`, is zero: so the integrator winds up until it supplies exactly the torque
-# the load takes, *and* the position error is driven to zero. A load enters the loop
-# after the speed controller, inside the speed loop, where that integrator sits.
-# Without it (speed P only) the torque must come from an error, `e = T_L / (kp
-# kp_w k_t)`: milliradians. What the position integrator adds is *ramp tracking*: a
-# reference moving at a constant speed `v` needs `w_ref = v`, which a P controller
-# gives only with a standing error `e = v / kp`; `ki` removes it. On step references with
-# holds, as here, `ki` mostly shapes the transient (and the damping ζ above).
+# The speed PI's integrator rejects the constant load. At rest (`w = 0`) that integrator
+# stops changing only when its input `w_ref - w = kp e` is zero: it winds up until it
+# supplies the load's torque *and* the position error is zero. The load enters inside
+# the speed loop, where that integrator sits. Without it the torque must come from a
+# standing error, `e = T_L / (kp kp_w k_t)`: milliradians. What the position integrator
+# adds is *ramp tracking*: a reference moving at constant speed `v` needs `w_ref = v`,
+# which a P controller gives only with a standing error `e = v / kp`. On steps and holds,
+# as here, `ki` mostly shapes the transient (and the damping ζ above).
 #
 # ## 9. What f2 measures here: where the torque's energy lies
 #
@@ -525,24 +515,20 @@ assert f2_ideal > f2_ideal_lag > max(1.0, F[:, 1].min())
 assert (round(f2_ideal_lag, 1), round(f2_ideal, 1)) == (3.9, 4.8)  # as the text says
 
 # %% [markdown]
-# Without PWM the energy above 2 kHz is gone, yet f2 of solution 1 changes by less than a
-# fifth. The fastest ripple-free motion tracks better than every solution of the front
-# (it needs no loop to get there) and its f2, 3.9 with the current's lag and 4.8
-# without, is as high as the front's fast end. So on this model f2 is, to first order, a
-# measure of how *impulsive the motion's own torque* is, and only to second order of
-# ripple: a motion with no ripple at all, and the best tracking, scores among the
-# worst. Along the front, f2 falls mostly because the solutions brake more softly, which
-# moves braking torque from above 50 Hz to below, and partly because the slow ones ring:
-# a 30-50 Hz oscillation of the position needs torque below 50 Hz, which f2 counts as
-# demanded. A lower f2 is therefore not necessarily a smoother torque; lecture 8
-# compares the schemes on f2 *and* on the ripple itself.
+# Without PWM, f2 of solution 1 changes by less than a fifth. The fastest ripple-free
+# motion tracks better than every solution, yet its f2 (3.9 with the current's lag, 4.8
+# without) is as high as the front's fast end. So on this model f2 measures, to first
+# order, how *impulsive the motion's own torque* is, and only to second order ripple.
+# Along the front f2 falls because the solutions brake more softly (braking torque moves
+# below 50 Hz) and because the slow ones ring (a 30-50 Hz oscillation needs torque below
+# 50 Hz, which f2 counts as demanded). A lower f2 is not necessarily a smoother torque;
+# lecture 8 compares the schemes on f2 *and* on the ripple itself.
 #
 # ## 10. One run is one draw: the front over ten seeds
 #
-# NSGA-II is random: another seed draws another initial population and other children,
-# and with 300 evaluations the search ends in a different place. So the features of a
-# front are reported as ranges over seeds, each run the same `minimize` call (about a
-# second each; two short runs under the notebook test).
+# NSGA-II is random: another seed, another initial population and other children, and
+# after 300 evaluations the search ends elsewhere. A front's features are therefore
+# ranges over seeds (the same `minimize` call each; two short runs under the test).
 
 # %%
 SEEDS = (0, 1) if QUICK else tuple(range(10))
@@ -556,13 +542,14 @@ for sd in SEEDS:
     r_sd = simulate(SCHEME, G_sd, motor=motor, trajectory=trajectory)
     study.append((F_sd, response_figures(r_sd, G_sd, trajectory)))
 rows = ["| seed | points | fast end above floor (%) | width in f1 (%) | f2 range (-) | "
-        "ζ: min f1, min f2 | overshoot (%): min f1, min f2 |", "|---" * 7 + "|"]  # fmt: skip
+        "ζ: min f1, min f2 | overshoot (%): min f1, min f2 | final error: min f1, min f2 "
+        "(rad) |", "|---" * 8 + "|"]  # fmt: skip
 for sd, (F_sd, q) in zip(SEEDS, study, strict=True):
     rows.append(
         f"| {sd} | {len(F_sd)} | {100 * (F_sd[0, 0] / iae_floor - 1):.2f} | "
         f"{100 * (F_sd[-1, 0] / F_sd[0, 0] - 1):.2f} | "
         f"{F_sd[:, 1].min():.2f}-{F_sd[:, 1].max():.2f} | {q[0, 3]:.2f}, {q[2, 3]:.2f} | "
-        f"{q[0, 1]:.0f}, {q[2, 1]:.0f} |"
+        f"{q[0, 1]:.0f}, {q[2, 1]:.0f} | {q[0, 2]:.1e}, {q[2, 2]:.1e} |"
     )
 display(Markdown("\n".join(rows)))
 above = np.array([F_sd[0, 0] / iae_floor - 1 for F_sd, _ in study])
@@ -571,16 +558,21 @@ f2_low = np.array([F_sd[:, 1].min() for F_sd, _ in study])
 print(f"over {len(SEEDS)} seeds: fast end {100 * above.min():.2f}-{100 * above.max():.2f} % "
       f"above the floor; width in f1 {100 * width.min():.2f}-{100 * width.max():.1f} %; "
       f"lowest f2 {f2_low.min():.2f}-{f2_low.max():.2f}")  # fmt: skip
+still_moving = np.array([q[2, 2] > 1e-3 for _, q in study])
+print(f"min-f2 end more than 1 mrad off at the end of the final hold: {still_moving.sum()} "
+      f"of {len(SEEDS)} seeds")  # fmt: skip
 
 # %%
 # Checks on every run (full mode: the verdicts of section 7 across seeds): the fast end
 # sits within 3 % of the floor; solution 1 settles no slower than the min-f2 end and ends
-# the hold within 1 mrad; the min-f2 end is the less damped and overshoots more.
+# the hold within 0.1 mrad; the min-f2 end is the less damped and overshoots more, and on
+# some seeds (not all) it is still more than 1 mrad off at the end.
 q_all = np.array([q for _, q in study])  # (seed, solution, figure)
 assert np.all(above >= 0)
 if not QUICK:
     assert np.all(above < 0.03)
-    assert np.all(q_all[:, 0, 0] <= q_all[:, 2, 0]) and np.all(q_all[:, 0, 2] < 1e-3)
+    assert np.all(q_all[:, 0, 0] <= q_all[:, 2, 0]) and np.all(q_all[:, 0, 2] < 1e-4)
+    assert 0 < still_moving.sum() < len(SEEDS)
     assert np.all(q_all[:, 2, 3] < q_all[:, 0, 3]) and np.all(q_all[:, 2, 1] > q_all[:, 0, 1])
     assert width.max() > 10 * width.min()  # the width is the run's, not the method's
 
@@ -595,14 +587,11 @@ plots.fronts_compared(
 )
 
 # %% [markdown]
-# What holds on every seed is what the floor fixes: the fast end of the front, a few
-# per cent above `sum d²/(2 w_max)`. How far the front reaches towards low f2, and so
-# how wide it is in f1, is the run's: some seeds stop at a fifth of a per cent, others
-# go on to slow, ringing gains (overshoots of 200-300 %) at up to twice the fast end's
-# f1. A single front's width, its knee or its number of distinct solutions are
-# therefore not properties of the six-step drive; the ranges are. The verdicts of
-# section 7 (solution 1 settles fastest, the min-f2 end is the less damped) hold on
-# every seed of the study.
+# What holds on every seed is what the floor fixes: the fast end, about 2.7 % above it.
+# How far the front reaches towards low f2, and so its width in f1, is the run's: from a
+# fifth of a per cent to slow, ringing gains (overshoots of 200-300 %) at almost twice
+# the fast end's f1. A front's width or knee is not a property of the drive; the ranges
+# are. The verdicts of section 7 hold on every seed.
 #
 # ## 11. Dial it yourself
 #
@@ -623,14 +612,12 @@ panel
 #   NSGA2(pop_size=10), ("n_gen", 30), seed=..., callback=...)`, 300 simulations.
 # * The search box comes from the speed loop: crossover at a third of its bandwidth.
 # * The speed limit sets a floor `sum d²/(2 w_max)` = 0.162 rad s under f1; the fast end
-#   of every front sits a few per cent above it, so fronts are slivers in f1.
+#   of every front sits about 2.7 % above it.
 # * A constant load is rejected by the *speed* PI's integrator; the position integrator
 #   adds ramp tracking.
-# * Under this reading of f2 (a 50 Hz band split of a step-reference torque), the
-#   torque energy above 50 Hz is mostly the motion's own acceleration pulses; a
-#   ripple-free motion scores as badly as the front's fast end. The min-f2 end is the
-#   less damped one: the paper's "improved damping" and "lowest steady-state error" for
-#   it do not hold.
+# * Under this reading of f2 (a 50 Hz band split of a step-reference torque), the energy
+#   above 50 Hz is mostly the motion's own acceleration pulses. The min-f2 end is the
+#   less damped: the paper's "improved damping" for it does not hold.
 # * One run is one draw: the front's width and knee change from seed to seed.
 #
 # ## References
