@@ -4,16 +4,15 @@
 (``pareto.csv``, ``history.csv``, ``populations.csv``, ``evaluations.csv``,
 ``settings.json``); :func:`load_run` reads it back and refuses, naming the file, anything
 that does not fit together (a row deleted, a NaN, another schema, a binary file).
-:func:`tune_or_load` is what the lectures call: a saved run of the same settings that the
-current model still reproduces is loaded, otherwise the tuning runs and is saved in a new
-folder (nothing saved is overwritten).
+:func:`prepare_folder`, :func:`remove_created` and :func:`save_or_rescue` are the command
+line's: a folder is checked before a run is made, and a run that cannot be saved where asked
+is saved elsewhere (nothing saved is overwritten).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import tempfile
 import warnings
 from pathlib import Path
@@ -29,13 +28,10 @@ from .tuning import (
     Generation,
     TuningRun,
     check_bounds,
-    make_evaluator,
-    tune,
     utc_now,
 )
 
-__all__ = ["save_run", "load_run", "tune_or_load", "REPRODUCE_RTOL", "prepare_folder",
-           "remove_created", "save_or_rescue"]  # fmt: skip
+__all__ = ["save_run", "load_run", "prepare_folder", "remove_created", "save_or_rescue"]
 
 
 def _fmt(v, integer):
@@ -594,137 +590,3 @@ def load_run(folder):
         date=meta.get("date", ""),
         interrupted=interrupted,
     )
-
-
-#: Relative tolerance to which a saved run's objectives must re-simulate for it to count as
-#: this model's run (:func:`tune_or_load`, and the lectures' re-simulation checks): the
-#: same code reproduces a run to the bit. Round-off is not a safe margin: the event-driven
-#: closed loop amplifies it, and reordering a few multiplications in the kernel moved f1
-#: by up to 5e-7 and f2 by up to 2e-6 (relative) on a saved front. So any change of the
-#: arithmetic tunes again (into a new folder; nothing saved is overwritten).
-REPRODUCE_RTOL = 1e-12
-
-
-def tune_or_load(name, scheme, *, results, pop_size=10, n_gen=30, seed=0, prefix="",
-                 **simulate_kwargs):  # fmt: skip
-    """Tune (and save) or load a saved run with the same settings; never overwrite one.
-
-    A saved run under ``results/<prefix><name>`` (or a ``-vN`` sibling) is loaded when its
-    population, generations, seed, evaluator and bounds match and its two boundary
-    solutions still simulate to the saved objectives (the model has not changed since);
-    otherwise the run is made and saved to the first free folder name.
-
-    A saved partial run (interrupted) is never reused, and a folder that does not load
-    (:func:`load_run` refuses it) is left as it is with a ``RuntimeWarning``. The new
-    folder is created and test-written before the tuning starts, so an unwritable
-    ``results`` is refused at once; if saving still fails at the end, the run is saved to
-    a new ``bldc_course-unsaved-run-*`` folder in the system's temporary folder instead
-    (``RuntimeWarning`` naming it; ``info["folder"]`` is where it went, None if nowhere).
-    Ctrl-C during the tuning saves the generations finished so far as a partial run and
-    raises ``KeyboardInterrupt`` naming its folder.
-
-    Parameters
-    ----------
-    name : str
-        Folder name of the run under ``results``.
-    scheme : str
-        ``"six-step"`` or ``"foc"``.
-    results : pathlib.Path
-        Folder that holds the saved runs.
-    pop_size, n_gen, seed : int
-        NSGA-II settings (see :func:`tune`).
-    prefix : str
-        Prefix of the folder name (the notebooks use ``"quick-"`` under test).
-    **simulate_kwargs
-        Passed to :func:`make_evaluator` (motor, trajectory, ...).
-
-    Returns
-    -------
-    tuple
-        The :class:`TuningRun` and a dict: ``folder``, ``seconds`` (wall time of the
-        tuning as measured when it ran, s) and ``loaded`` (bool).
-
-    Raises
-    ------
-    OSError
-        If the folder for a new run cannot be created or written (before tuning).
-    KeyboardInterrupt
-        On Ctrl-C, after the partial run is saved.
-    """
-    import json
-    import time
-    from pathlib import Path
-
-    from .defaults import default_position_bounds
-
-    results = Path(results)
-    evaluator = make_evaluator(scheme, **simulate_kwargs)
-    box = default_position_bounds(scheme, simulate_kwargs.get("motor"))
-    want = (pop_size, n_gen, seed, evaluator.description)
-    base = results / (prefix + name)
-    for folder in [base] + sorted(results.glob(base.name + "-v*")):
-        if not (folder / "settings.json").is_file():
-            continue
-        try:
-            with warnings.catch_warnings():  # a partial run is skipped below anyway
-                warnings.filterwarnings("ignore", "load_run: ", RuntimeWarning)
-                run = load_run(folder)
-        except (OSError, ValueError) as err:
-            warnings.warn(
-                f"tune_or_load: {folder} does not load, so it is left as it is and not used: {err}",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            continue
-        s = run.settings
-        same = (s.get("pop_size"), s.get("n_gen"), run.seed, s.get("evaluator")) == want
-        if run.interrupted or not same:
-            continue
-        if not np.allclose(np.array(run.bounds), np.array(box.as_arrays())):
-            continue
-        # is the saved front still this model's front? (its ends; a run where every
-        # candidate failed has no front: its first and last evaluations then)
-        Xc, Fc = (run.X, run.F) if len(run.X) else (run.eval_X, run.eval_F)
-        ends = [0, len(Xc) - 1]
-        f1, f2, _ = evaluator(Xc[ends])  # (a batch, as in the tuning: same kernel path)
-        if np.allclose(np.column_stack([f1, f2]), Fc[ends], rtol=REPRODUCE_RTOL, atol=0.0):
-            try:
-                sec = json.loads((folder / "timing.json").read_text())["seconds"]
-            except (OSError, ValueError, KeyError, TypeError):
-                sec = None
-            return run, {"folder": folder, "seconds": sec, "loaded": True}
-    folder, k = base, 2
-    while folder.exists():  # a different or stale run lives there: keep it, use a new name
-        folder, k = base.with_name(f"{base.name}-v{k}"), k + 1
-    top = prepare_folder(folder)  # an unwritable results folder is refused now, not after
-    try:
-        evaluator(np.vstack(box.as_arrays()).mean(axis=0, keepdims=True).repeat(2, axis=0))
-        t0 = time.perf_counter()  # timed after that warm-up (compilation, caches)
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", "tune: interrupted", RuntimeWarning)
-            run = tune(evaluator, box, pop_size=pop_size, n_gen=n_gen, seed=seed, progress=False)
-        sec = time.perf_counter() - t0
-    except BaseException:
-        remove_created(folder, top)  # no run: no empty folder left behind
-        raise
-    saved, err = save_or_rescue(run, folder)  # overwrite=False: never replaces a run
-    if run.interrupted:
-        done = run.settings["n_gen_done"]
-        raise KeyboardInterrupt(
-            f"tune_or_load: interrupted after {done} of {n_gen} generations; the partial run "
-            + (f"was saved to {saved}" if saved else f"could not be saved ({err})")
-        )
-    if err is not None:
-        warnings.warn(
-            f"tune_or_load: could not save the run to {folder} ({err}); "
-            + (f"it was saved to {saved} instead" if saved else "it is only in memory"),
-            RuntimeWarning,
-            stacklevel=2,
-        )
-    if saved is not None:
-        timing = {"seconds": sec, "cpu_count": os.cpu_count()}
-        try:
-            (saved / "timing.json").write_text(json.dumps(timing))
-        except OSError:
-            pass  # the run is saved; only its timing is not
-    return run, {"folder": saved, "seconds": sec, "loaded": False}

@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
-from bldc_course import runs, tuning
+from bldc_course import tuning
 from bldc_course.objectives import PENALTY_IAE, PENALTY_THD
 from bldc_course.pareto import Choice, hypervolume, select_solutions
 from bldc_course.runs import load_run, save_run
@@ -544,62 +544,13 @@ def test_make_evaluator_on_the_real_simulator():
     assert np.all(np.isfinite(r.F)) and np.all(r.eval_F >= 0)
 
 
-def _scaled_model(monkeypatch, factor):
-    """Make tune_or_load's evaluator return f1 times ``factor[0]`` (a changed model)."""
-    real = tuning.make_evaluator
-
-    def make(scheme, **kw):
-        ev = real(scheme, **kw)
-
-        def scaled(X):
-            f1, f2, failed = ev(X)
-            return f1 * factor[0], f2, failed
-
-        scaled.description = ev.description
-        scaled.check_batch = ev.check_batch
-        return scaled
-
-    monkeypatch.setattr(runs, "make_evaluator", make)
-
-
-def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path, monkeypatch):
-    """A saved run is reused while its ends re-simulate within REPRODUCE_RTOL (a change of
-    the last digits keeps it), and a run whose front the model no longer gives (here off
-    by 1e-9, as a reordered sum in the kernel would make it) is made again in a new
-    folder, the old one left as it was."""
-    from bldc_course.runs import REPRODUCE_RTOL, tune_or_load
-
-    factor = [1.0]
-    _scaled_model(monkeypatch, factor)
-    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.15)
-    run1, info1 = tune_or_load("r", "six-step", **kw)
-    assert not info1["loaded"] and info1["folder"] == tmp_path / "r"
-    run2, info2 = tune_or_load("r", "six-step", **kw)
-    assert info2["loaded"] and info2["folder"] == tmp_path / "r"
-    assert np.array_equal(run2.F, run1.F) and np.array_equal(run2.X, run1.X)
-    # a last-digit change: still this model's run
-    factor[0] = 1.0 + 1e-2 * REPRODUCE_RTOL
-    _, info3 = tune_or_load("r", "six-step", **kw)
-    assert info3["loaded"] and info3["folder"] == tmp_path / "r"
-    # a changed model (or changed arithmetic): made again in r-v2, r untouched
-    factor[0] = 1.0 + 1e3 * REPRODUCE_RTOL
-    before = (tmp_path / "r" / "pareto.csv").read_text()
-    run4, info4 = tune_or_load("r", "six-step", **kw)
-    assert not info4["loaded"] and info4["folder"] == tmp_path / "r-v2"
-    assert (tmp_path / "r" / "pareto.csv").read_text() == before
-    # the same seed on the changed model: the front of the old one, f1 scaled
-    np.testing.assert_allclose(run4.F, run1.F * [factor[0], 1.0], rtol=1e-14, atol=0.0)
-
-
-def test_tune_or_load_reloads_a_run_in_which_every_candidate_failed(tmp_path):
+def test_a_run_in_which_every_candidate_failed_saves_and_loads(tmp_path):
     """0.05 s ends before the first move: no motion, every candidate takes the penalty and
-    the front is empty. Loading such a run checks its evaluations instead (no IndexError)."""
-    from bldc_course.runs import tune_or_load
-
-    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.05)
+    the front is empty; such a run still saves and loads back (its evaluations to the bit)."""
+    ev = make_evaluator("six-step", duration=0.05)
     with pytest.warns(RuntimeWarning, match="no feasible candidate"):
-        run1, info1 = tune_or_load("none", "six-step", **kw)
-    assert len(run1.X) == 0 and run1.eval_failed.all() and not info1["loaded"]
-    run2, info2 = tune_or_load("none", "six-step", **kw)
-    assert info2["loaded"] and info2["folder"] == tmp_path / "none"
-    assert np.array_equal(run2.eval_F, run1.eval_F)
+        run1 = tune(ev, ((0.0, 0.0, 0.0), (50.0, 400.0, 0.5)), pop_size=4, n_gen=2, seed=1,
+                    progress=False)  # fmt: skip
+    assert len(run1.X) == 0 and run1.eval_failed.all()
+    run2 = load_run(save_run(run1, tmp_path / "none"))
+    assert len(run2.X) == 0 and np.array_equal(run2.eval_F, run1.eval_F)
