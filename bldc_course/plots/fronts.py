@@ -1,5 +1,5 @@
-"""Figures of the tuning (lectures 4 and 5): Pareto fronts, hypervolume, the responses and
-torque spectra of chosen solutions, fronts compared."""
+"""Figures of the tuning (lectures 5, 6 and 8): Pareto fronts, ranked points, hypervolume, the
+responses and torque spectra of chosen solutions, fronts compared."""
 
 from __future__ import annotations
 
