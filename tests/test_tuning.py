@@ -10,15 +10,9 @@ import warnings
 import numpy as np
 import pytest
 
-from bldc_course import runs, tuning
+from bldc_course import tuning
 from bldc_course.objectives import PENALTY_IAE, PENALTY_THD
-from bldc_course.pareto import (
-    Choice,
-    crowding_distance,
-    hypervolume,
-    non_dominated_fronts,
-    select_solutions,
-)
+from bldc_course.pareto import Choice, hypervolume, select_solutions
 from bldc_course.runs import load_run, save_run
 from bldc_course.tuning import PositionPIDProblem, TuningRun, make_evaluator, tune
 
@@ -225,7 +219,9 @@ def test_archive_holds_every_nondominated_feasible_evaluation(fail_run):
     assert sorted(map(tuple, Fo[nd])) == sorted(map(tuple, r.archive_F))
 
 
-# --- worked-example helpers against pymoo ----------------------------------------------
+# --- the hypervolume against pymoo -------------------------------------------------------
+# (non-dominated sorting and the crowding distance are pymoo's; lecture 5 writes them by
+# hand and checks them against pymoo in its cells)
 def random_F(rng, trial):
     n = int(rng.integers(1, 30))
     if trial % 2:  # coarse integers: many ties and duplicates
@@ -233,58 +229,10 @@ def random_F(rng, trial):
     return rng.random((n, 2))
 
 
-def test_hand_example():
+def test_hypervolume_hand_example():
     F = np.array([[1.0, 5.0], [2.0, 3.0], [4.0, 1.0], [3.0, 4.0], [5.0, 5.0]])
-    fronts = non_dominated_fronts(F)
-    assert [f.tolist() for f in fronts] == [[0, 1, 2], [3], [4]]
-    cd = crowding_distance(F[fronts[0]])
-    # middle point: (4 - 1)/(4 - 1) + (5 - 1)/(5 - 1) = 2 ; boundaries infinite
-    np.testing.assert_array_equal(cd, [np.inf, 2.0, np.inf])
-    np.testing.assert_array_equal(crowding_distance(F[fronts[0]], mean=True), [np.inf, 1, np.inf])
-    # rectangles (6-1)(6-5) + (6-2)(5-3) + (6-4)(3-1) = 5 + 8 + 4
+    # rectangles (6-1)(6-5) + (6-2)(5-3) + (6-4)(3-1) = 5 + 8 + 4; [3, 4], [5, 5] dominated
     assert hypervolume(F, [6.0, 6.0]) == 17.0
-
-
-def test_non_dominated_fronts_equal_pymoo():
-    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-
-    rng = np.random.default_rng(0)
-    for trial in range(60):
-        F = random_F(rng, trial)
-        ours = non_dominated_fronts(F)
-        theirs = NonDominatedSorting().do(F)
-        assert len(ours) == len(theirs)
-        for a, b in zip(ours, theirs, strict=True):
-            assert np.array_equal(a, np.sort(b))
-        assert np.array_equal(np.sort(np.concatenate(ours)), np.arange(len(F)))
-
-
-def test_crowding_distance_equals_pymoo():
-    from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
-
-    rng = np.random.default_rng(1)
-    n_ties = 0
-    for trial in range(80):
-        F = random_F(rng, trial)
-        for front in non_dominated_fronts(F) + [np.arange(len(F))]:
-            Ff = F[front]
-            n_ties += len(np.unique(Ff[:, 0])) < len(Ff)
-            ours = crowding_distance(Ff, mean=True)
-            theirs = calc_crowding_distance(Ff)
-            assert np.array_equal(np.isinf(ours), np.isinf(theirs)), (Ff, ours, theirs)
-            fin = np.isfinite(ours)
-            np.testing.assert_allclose(ours[fin], theirs[fin], rtol=1e-12, atol=1e-15)
-            np.testing.assert_allclose(crowding_distance(Ff)[fin], 2 * theirs[fin], rtol=1e-12)
-    assert n_ties > 10  # ties were really exercised
-
-
-def test_crowding_distance_boundaries_and_degenerate_cases():
-    assert np.all(np.isinf(crowding_distance([[0.0, 1.0], [1.0, 0.0]])))
-    np.testing.assert_array_equal(crowding_distance([[1.0, 1.0]]), [0.0])
-    # no spread in f2: f2 adds nothing; f1 boundaries still infinite
-    np.testing.assert_array_equal(
-        crowding_distance([[0.0, 1.0], [1.0, 1.0], [3.0, 1.0]]), [np.inf, 1.0, np.inf]
-    )
 
 
 def test_hypervolume_equals_pymoo():
@@ -300,11 +248,9 @@ def test_hypervolume_equals_pymoo():
     assert hypervolume([[2.0, 0.0]], [1.0, 1.0]) == 0.0
 
 
-def test_helpers_refuse_non_finite():
+def test_hypervolume_refuses_non_finite():
     with pytest.raises(ValueError, match="NaN or inf"):
-        non_dominated_fronts([[0.0, np.nan]])
-    with pytest.raises(ValueError, match="NaN or inf"):
-        crowding_distance([[0.0, np.inf], [1.0, 0.0]])
+        hypervolume([[0.0, np.inf], [1.0, 0.0]], [2.0, 2.0])
     with pytest.raises(ValueError, match="ref_point"):
         hypervolume([[0.0, 0.0]], [1.0, np.nan])
     with pytest.raises(ValueError, match="2 \\(objectives\\)"):
@@ -598,62 +544,13 @@ def test_make_evaluator_on_the_real_simulator():
     assert np.all(np.isfinite(r.F)) and np.all(r.eval_F >= 0)
 
 
-def _scaled_model(monkeypatch, factor):
-    """Make tune_or_load's evaluator return f1 times ``factor[0]`` (a changed model)."""
-    real = tuning.make_evaluator
-
-    def make(scheme, **kw):
-        ev = real(scheme, **kw)
-
-        def scaled(X):
-            f1, f2, failed = ev(X)
-            return f1 * factor[0], f2, failed
-
-        scaled.description = ev.description
-        scaled.check_batch = ev.check_batch
-        return scaled
-
-    monkeypatch.setattr(runs, "make_evaluator", make)
-
-
-def test_tune_or_load_keeps_a_reproducing_run_and_remakes_a_changed_one(tmp_path, monkeypatch):
-    """A saved run is reused while its ends re-simulate within REPRODUCE_RTOL (a change of
-    the last digits keeps it), and a run whose front the model no longer gives (here off
-    by 1e-9, as a reordered sum in the kernel would make it) is made again in a new
-    folder, the old one left as it was."""
-    from bldc_course.runs import REPRODUCE_RTOL, tune_or_load
-
-    factor = [1.0]
-    _scaled_model(monkeypatch, factor)
-    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.15)
-    run1, info1 = tune_or_load("r", "six-step", **kw)
-    assert not info1["loaded"] and info1["folder"] == tmp_path / "r"
-    run2, info2 = tune_or_load("r", "six-step", **kw)
-    assert info2["loaded"] and info2["folder"] == tmp_path / "r"
-    assert np.array_equal(run2.F, run1.F) and np.array_equal(run2.X, run1.X)
-    # a last-digit change: still this model's run
-    factor[0] = 1.0 + 1e-2 * REPRODUCE_RTOL
-    _, info3 = tune_or_load("r", "six-step", **kw)
-    assert info3["loaded"] and info3["folder"] == tmp_path / "r"
-    # a changed model (or changed arithmetic): made again in r-v2, r untouched
-    factor[0] = 1.0 + 1e3 * REPRODUCE_RTOL
-    before = (tmp_path / "r" / "pareto.csv").read_text()
-    run4, info4 = tune_or_load("r", "six-step", **kw)
-    assert not info4["loaded"] and info4["folder"] == tmp_path / "r-v2"
-    assert (tmp_path / "r" / "pareto.csv").read_text() == before
-    # the same seed on the changed model: the front of the old one, f1 scaled
-    np.testing.assert_allclose(run4.F, run1.F * [factor[0], 1.0], rtol=1e-14, atol=0.0)
-
-
-def test_tune_or_load_reloads_a_run_in_which_every_candidate_failed(tmp_path):
+def test_a_run_in_which_every_candidate_failed_saves_and_loads(tmp_path):
     """0.05 s ends before the first move: no motion, every candidate takes the penalty and
-    the front is empty. Loading such a run checks its evaluations instead (no IndexError)."""
-    from bldc_course.runs import tune_or_load
-
-    kw = dict(results=tmp_path, pop_size=4, n_gen=2, seed=1, duration=0.05)
+    the front is empty; such a run still saves and loads back (its evaluations to the bit)."""
+    ev = make_evaluator("six-step", duration=0.05)
     with pytest.warns(RuntimeWarning, match="no feasible candidate"):
-        run1, info1 = tune_or_load("none", "six-step", **kw)
-    assert len(run1.X) == 0 and run1.eval_failed.all() and not info1["loaded"]
-    run2, info2 = tune_or_load("none", "six-step", **kw)
-    assert info2["loaded"] and info2["folder"] == tmp_path / "none"
-    assert np.array_equal(run2.eval_F, run1.eval_F)
+        run1 = tune(ev, ((0.0, 0.0, 0.0), (50.0, 400.0, 0.5)), pop_size=4, n_gen=2, seed=1,
+                    progress=False)  # fmt: skip
+    assert len(run1.X) == 0 and run1.eval_failed.all()
+    run2 = load_run(save_run(run1, tmp_path / "none"))
+    assert len(run2.X) == 0 and np.array_equal(run2.eval_F, run1.eval_F)
