@@ -25,8 +25,10 @@ def show_code(func):
     node = ast.parse(src).body[0]
     lines = src.splitlines()
     doc = node.body[0]
-    keep = lines[: doc.lineno - 1] + lines[doc.end_lineno :]
-    print("\n".join(keep))
+    has_doc = isinstance(doc, ast.Expr) and isinstance(getattr(doc, "value", None), ast.Constant)
+    if has_doc and isinstance(doc.value.value, str):
+        lines = lines[: doc.lineno - 1] + lines[doc.end_lineno :]
+    print("\n".join(lines))
 
 
 def table(header, rows):

@@ -72,3 +72,24 @@ def test_the_html_loads_mathjax_from_beside_the_pages(tmp_path):
     scripts = re.findall(r'<script[^>]+src="([^"]+)"', body)
     assert any(s.startswith("mathjax/MathJax.js") for s in scripts)
     assert not any("mathjax" in s.lower() and s.startswith("http") for s in scripts)
+
+
+def _documented(x):
+    """Say what."""
+    return x + 1
+
+
+def _undocumented(x):
+    y = x * 2
+    return y + 1
+
+
+def test_show_code_drops_the_docstring_and_nothing_else(capsys):
+    from bldc_course.display import show_code
+
+    show_code(_documented)
+    out = capsys.readouterr().out
+    assert "Say what" not in out and "return x + 1" in out
+    show_code(_undocumented)
+    out = capsys.readouterr().out
+    assert "y = x * 2" in out and "return y + 1" in out
