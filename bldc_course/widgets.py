@@ -520,3 +520,180 @@ def speed_pi_panel(scheme="six-step", gains=None, **kwargs):
     panel = SpeedPIPanel(scheme, gains, **kwargs)
     panel.update()
     return panel
+
+
+# --------------------------------------------------------------------------------------
+# lecture 8: the robustness of chosen solutions
+# --------------------------------------------------------------------------------------
+__all__ += ["RobustnessPanel", "robustness_panel"]
+
+
+class RobustnessPanel:
+    """Move the motor off its data sheet and add a load step: where do chosen gains go?
+
+    Sliders scale ``R``, ``J`` and ``ke`` (0.5 to 1.5 times nominal) and set a load-torque
+    step (mN m) at ``t_load``; the speed PI, the current PIs and the derivative filter stay
+    as designed for the nominal motor (a real drive does not redesign them). :meth:`update`
+    simulates the chosen solutions on the changed plant and redraws
+    (:func:`bldc_course.plots.robustness_view`); the sliders call it, and so can a test.
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    run : TuningRun or tuple
+        The nominal front (``run.F`` or a pair ``(X, F)``).
+    gains : array_like, shape (k, 3)
+        The chosen solutions [kp (1/s), ki (1/s^2), kd (-)].
+    labels : sequence of str, optional
+        Their names.
+    trajectory : Trajectory, optional
+        Reference; default :func:`~bldc_course.simulate.default_trajectory`.
+    t_load : float
+        Time of the load step (s), in the final hold by default.
+    motor, drive : MotorPars, DrivePars, optional
+        The nominal plant; default the paper's motor at 12 V.
+
+    Attributes
+    ----------
+    sliders : dict
+        ``{"R", "J", "ke", "load"}`` -> ``ipywidgets.FloatSlider``.
+    nominal : numpy.ndarray
+        Objectives (k, 2) [f1 (rad s), f2 (-)] on the nominal plant, no load step.
+    result : Result or None
+        The last simulation on the changed plant.
+    figure : matplotlib.figure.Figure or None
+        The last figure.
+    widget : ipywidgets.VBox
+        The whole panel.
+    """
+
+    def __init__(self, scheme, run, gains, *, labels=None, trajectory=None, t_load=0.5,
+                 motor=None, drive=None):  # fmt: skip
+        from .defaults import default_gains
+        from .params import DrivePars, MotorPars
+        from .simulate import LoopCfg, default_trajectory, simulate
+
+        self.scheme = scheme
+        self.run = run
+        self.gains = np.asarray(gains, dtype=float).reshape(-1, 3)
+        self.labels = labels
+        self.trajectory = default_trajectory() if trajectory is None else trajectory
+        self.t_load = float(t_load)
+        self.motor = MotorPars() if motor is None else motor
+        self.drive = DrivePars() if drive is None else drive
+        d = default_gains(scheme, self.motor, self.drive)
+        self.fixed = dict(speed_gains=d["speed"], current_gains=d["current"],
+                          loop=LoopCfg(Tf=d["Tf"]), drive=self.drive)  # fmt: skip
+        o = simulate(scheme, self.gains, motor=self.motor, trajectory=self.trajectory,
+                     **self.fixed).objectives  # fmt: skip
+        self.nominal = np.column_stack([o["iae"], o["thd"]])
+        self.sliders = {}
+        for name, lo, hi, v, desc in (
+            ("R", 0.5, 1.5, 1.0, "R x"),
+            ("J", 0.5, 1.5, 1.0, "J x"),
+            ("ke", 0.5, 1.5, 1.0, "ke x"),
+            ("load", 0.0, 40.0, 0.0, f"load step at {self.t_load:g} s (mN m)"),
+        ):
+            self.sliders[name] = widgets.FloatSlider(
+                value=v, min=lo, max=hi, step=0.05 if name != "load" else 1.0,
+                description=desc, continuous_update=False,
+                style={"description_width": "initial"}, layout=widgets.Layout(width="24%"),
+            )  # fmt: skip
+            self.sliders[name].observe(self._on_slider, names="value")
+        self._busy = False
+        self.status = widgets.HTML()
+        self.output = widgets.Output()
+        self.result = None
+        self.figure = None
+        self.widget = widgets.VBox(
+            [widgets.HBox(list(self.sliders.values())), self.status, self.output]
+        )
+
+    def settings(self, **values):
+        """Set sliders (``R``, ``J``, ``ke`` factors, ``load`` in mN m) and redraw once.
+
+        Returns
+        -------
+        numpy.ndarray
+            :meth:`update`'s objectives on the changed plant.
+        """
+        unknown = set(values) - set(self.sliders)
+        if unknown:
+            raise ValueError(f"settings: unknown {sorted(unknown)}; allowed are R, J, ke, load")
+        self._busy = True
+        try:
+            for name, v in values.items():
+                s = self.sliders[name]
+                s.value = float(np.clip(v, s.min, s.max))
+        finally:
+            self._busy = False
+        return self.update()
+
+    def _on_slider(self, change):
+        if not self._busy:
+            self.update()
+
+    def update(self):
+        """Simulate the chosen solutions on the changed plant and redraw.
+
+        Returns
+        -------
+        numpy.ndarray
+            Objectives (k, 2) [f1 (rad s), f2 (-)] on the changed plant.
+        """
+        from . import plots
+        from .simulate import simulate
+
+        f = {n: self.sliders[n].value for n in ("R", "J", "ke")}
+        TL = 1e-3 * self.sliders["load"].value
+        traj = self.trajectory.with_load_step(self.t_load, TL) if TL > 0 else self.trajectory
+        motor = self.motor.scaled(**f)
+        self.result = simulate(self.scheme, self.gains, motor=motor, trajectory=traj,
+                               **self.fixed)  # fmt: skip
+        o = self.result.objectives
+        moved = np.column_stack([o["iae"], o["thd"]])
+        change = 100 * (moved / self.nominal - 1)
+        e_end = np.abs(self.result.theta_ref[:, -1] - self.result.theta_m[:, -1])
+        self.status.value = (
+            f"<b>{self.scheme}</b> R x {f['R']:g}, J x {f['J']:g}, ke x {f['ke']:g}, "
+            f"load step {1e3 * TL:g} mN m: f1 change {np.round(change[:, 0], 2)} %, "
+            f"f2 change {np.round(change[:, 1], 1)} %, final error {np.round(1e6 * e_end, 2)} µrad"
+            + ("; <b>failed</b>" if np.any(o["failed"]) else "")
+        )
+        t_end = float(self.result.t[-1])
+        self.figure = plots.robustness_view(
+            self.run, self.nominal, moved, self.result, labels=self.labels,
+            t_window=(min(self.t_load, t_end) - 0.01, t_end), title=self.scheme,
+        )  # fmt: skip
+        with self.output:
+            clear_output(wait=True)
+            display(self.figure)
+        return moved
+
+    def _ipython_display_(self):
+        display(self.widget)
+
+
+def robustness_panel(scheme, run, gains, **kwargs):
+    """A :class:`RobustnessPanel`, drawn once: display it as the last line of a cell.
+
+    Parameters
+    ----------
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    run : TuningRun or tuple
+        The nominal front.
+    gains : array_like, shape (k, 3)
+        The chosen solutions.
+    **kwargs
+        ``labels``, ``trajectory``, ``t_load``, ``motor``, ``drive`` (see the class).
+
+    Returns
+    -------
+    RobustnessPanel
+        The panel after its first :meth:`~RobustnessPanel.update`.
+    """
+    panel = RobustnessPanel(scheme, run, gains, **kwargs)
+    panel.update()
+    return panel

@@ -616,3 +616,137 @@ def candidate_view(result, run=None, *, title=None):
         axf.ticklabel_format(axis="x", style="plain", useOffset=False)
         finish(axf, _IAE_LABEL, _THD_LABEL, "Against the front")
     return fig
+
+
+# --------------------------------------------------------------------------------------
+# lecture 7: FOC
+# --------------------------------------------------------------------------------------
+__all__ += ["dq_currents"]
+
+
+def dq_currents(result, t_window=None, *, k=0, title=None):
+    """The FOC current loops at work: ``i_q`` against its reference, and ``i_d``.
+
+    Parameters
+    ----------
+    result : Result
+        A FOC run (its ``id``, ``iq``, ``iq_ref`` series, A).
+    t_window : tuple of float, optional
+        Time window (s); default the whole run.
+    k : int
+        Candidate of a batch.
+    title : str, optional
+        Title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top: ``i_q,ref`` and ``i_q`` (A) against time (ms); bottom: ``i_d`` (mA).
+    """
+    if "iq" not in result.series or "iq_ref" not in result.series:
+        raise ValueError("result: no d and q currents recorded (is it a FOC run?)")
+    fig, axes = figure(2, 1, height=5.2, sharex=True)
+    ax, axd = axes[0, 0], axes[1, 0]
+    mask, t = window(result, t_window)
+    ax.plot(t, series(result, "iq_ref", k)[mask], "k--", lw=1.1, label=r"$i_{q,ref}$")
+    ax.plot(t, series(result, "iq", k)[mask], color="C0", lw=1.0, label=r"$i_q$")
+    finish(ax, None, "current (A)", title or "FOC current loops")
+    axd.plot(t, 1e3 * series(result, "id", k)[mask], color="C1", lw=1.0, label=r"$i_d$")
+    finish(axd, TIME_LABEL, r"$i_d$ (mA)", legend=False)
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# lecture 8: the comparison
+# --------------------------------------------------------------------------------------
+__all__ += ["fronts_over_seeds", "robustness_view"]
+
+
+def fronts_over_seeds(fronts, *, title=None):
+    """The fronts of several NSGA-II runs (seeds) of each scheme on common axes.
+
+    Parameters
+    ----------
+    fronts : mapping of str to sequence
+        Label (a scheme or drive) -> one front per seed: objective arrays (m, 2)
+        [f1 (rad s), f2 (-)], or runs / pairs ``(X, F)``.
+    title : str, optional
+        Title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        f2 (-) against f1 (rad s): every front a thin line, one colour per label, and its
+        end points marked; f1 on a logarithmic axis (the slow ends of some seeds lie tens
+        of per cent above the fast ends of all).
+    """
+    if not fronts:
+        raise ValueError("fronts: give at least one label")
+    fig, axes = figure(width=10.0, height=5.0)
+    ax = axes[0, 0]
+    for j, (lab, runs) in enumerate(fronts.items()):
+        runs = list(runs)
+        if not runs:
+            raise ValueError(f"fronts[{lab!r}]: no front")
+        for s, r in enumerate(runs):
+            pair = hasattr(r, "F") or isinstance(r, tuple)
+            F = _front_xf(r)[1] if pair else np.asarray(r, dtype=float).reshape(-1, 2)
+            o = np.argsort(F[:, 0], kind="stable")
+            ax.plot(F[o, 0], F[o, 1], "-", color=f"C{j % 10}", lw=0.9, alpha=0.7,
+                    label=f"{lab} ({len(runs)} seeds)" if s == 0 else None)  # fmt: skip
+            ax.plot(F[o[[0, -1]], 0], F[o[[0, -1]], 1], "o", color=f"C{j % 10}", ms=4)
+    ax.set_xscale("log")
+    finish(ax, _IAE_LABEL, _THD_LABEL, title or "Fronts of several seeds")
+    return fig
+
+
+def robustness_view(run, nominal, moved, result, *, labels=None, t_window=None, title=None):
+    """Chosen solutions on a changed plant: their position error, and where they move.
+
+    Parameters
+    ----------
+    run : TuningRun or tuple
+        The nominal front (drawn as a line, numbered).
+    nominal, moved : array_like, shape (k, 2)
+        Objectives [f1 (rad s), f2 (-)] of the k solutions on the nominal and on the
+        changed plant.
+    result : Result
+        The changed plant's run of the k solutions (its ``theta_ref``, ``theta_m``).
+    labels : sequence of str, optional
+        Names of the k solutions.
+    t_window : tuple of float, optional
+        Time window of the error panel (s); default the whole run.
+    title : str, optional
+        Title of the error panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: position error (mrad) against time (ms), one curve per solution. Right: the
+        front, each solution nominal (circle) and on the changed plant (cross), joined by
+        an arrow.
+    """
+    _, F = _front_xf(run)
+    N = np.asarray(nominal, dtype=float).reshape(-1, 2)
+    P = np.asarray(moved, dtype=float).reshape(-1, 2)
+    if P.shape != N.shape:
+        raise ValueError(f"moved has shape {P.shape}: must be {N.shape} like nominal")
+    labels = [f"solution {j + 1}" for j in range(len(N))] if labels is None else list(labels)
+    if len(labels) != len(N) or n_candidates(result) != len(N):
+        raise ValueError(f"labels and result: need one per solution ({len(N)})")
+    fig, axes = figure(1, 2, width=13.0, height=4.8)
+    ax, axf = axes[0]
+    mask, t = window(result, t_window)
+    for j, lab in enumerate(labels):
+        e = series(result, "theta_ref", j) - series(result, "theta_m", j)
+        ax.plot(t, 1e3 * e[mask], color=f"C{j % 10}", lw=1.0, label=lab)
+    finish(ax, TIME_LABEL, "position error (mrad)", title or "Position error on the changed plant")
+    _draw_front(axf, F, color="0.5", label="nominal front")
+    for j in range(len(N)):
+        axf.plot(*N[j], "o", ms=9, color=f"C{j % 10}", label="nominal" if j == 0 else None)
+        axf.plot(*P[j], "x", ms=9, mew=2, color=f"C{j % 10}", label="changed" if j == 0 else None)
+        axf.annotate("", P[j], N[j], arrowprops={"arrowstyle": "->", "color": f"C{j % 10}"})
+    _limits(axf, np.vstack([F, N, P]))
+    axf.ticklabel_format(axis="x", style="plain", useOffset=False)
+    finish(axf, _IAE_LABEL, _THD_LABEL, "Where the solutions move")
+    return fig
