@@ -534,7 +534,9 @@ class RobustnessPanel:
     Sliders scale ``R``, ``J`` and ``ke`` (0.5 to 1.5 times nominal) and set a load-torque
     step (mN m) at ``t_load``; the speed PI, the current PIs and the derivative filter stay
     as designed for the nominal motor (a real drive does not redesign them). :meth:`update`
-    simulates the chosen solutions on the changed plant and redraws
+    simulates the chosen solutions on the changed plant (the objectives without the load
+    step, whose constant torque would count as low-frequency torque in f2; the error panel
+    with it) and redraws
     (:func:`bldc_course.plots.robustness_view`); the sliders call it, and so can a test.
 
     Parameters
@@ -561,7 +563,7 @@ class RobustnessPanel:
     nominal : numpy.ndarray
         Objectives (k, 2) [f1 (rad s), f2 (-)] on the nominal plant, no load step.
     result : Result or None
-        The last simulation on the changed plant.
+        The last simulation on the changed plant (with the load step, if any).
     figure : matplotlib.figure.Figure or None
         The last figure.
     widget : ipywidgets.VBox
@@ -647,24 +649,32 @@ class RobustnessPanel:
 
         f = {n: self.sliders[n].value for n in ("R", "J", "ke")}
         TL = 1e-3 * self.sliders["load"].value
-        traj = self.trajectory.with_load_step(self.t_load, TL) if TL > 0 else self.trajectory
         motor = self.motor.scaled(**f)
-        self.result = simulate(self.scheme, self.gains, motor=motor, trajectory=traj,
-                               **self.fixed)  # fmt: skip
-        o = self.result.objectives
+        # the objectives without the load step (a constant load in the hold would count as
+        # low-frequency torque in f2), the error panel with it
+        res = simulate(self.scheme, self.gains, motor=motor, trajectory=self.trajectory,
+                       **self.fixed)  # fmt: skip
+        o = res.objectives
+        if TL > 0:
+            traj = self.trajectory.with_load_step(self.t_load, TL)
+            res = simulate(self.scheme, self.gains, motor=motor, trajectory=traj, **self.fixed)
+        self.result = res
         moved = np.column_stack([o["iae"], o["thd"]])
         change = 100 * (moved / self.nominal - 1)
         e_end = np.abs(self.result.theta_ref[:, -1] - self.result.theta_m[:, -1])
         self.status.value = (
             f"<b>{self.scheme}</b> R x {f['R']:g}, J x {f['J']:g}, ke x {f['ke']:g}, "
             f"load step {1e3 * TL:g} mN m: f1 change {np.round(change[:, 0], 2)} %, "
-            f"f2 change {np.round(change[:, 1], 1)} %, final error {np.round(1e6 * e_end, 2)} µrad"
-            + ("; <b>failed</b>" if np.any(o["failed"]) else "")
+            f"f2 change {np.round(change[:, 1], 1)} %; final error "
+            + ", ".join(f"{v:.1e}" for v in e_end)
+            + " rad"
+            + ("; <b>failed</b>" if np.any(o["failed"]) or np.any(res.objectives["failed"]) else "")
         )
         t_end = float(self.result.t[-1])
         self.figure = plots.robustness_view(
             self.run, self.nominal, moved, self.result, labels=self.labels,
-            t_window=(min(self.t_load, t_end) - 0.01, t_end), title=self.scheme,
+            t_window=(min(self.t_load, t_end) - 0.01, min(self.t_load + 0.05, t_end)),
+            title=self.scheme,
         )  # fmt: skip
         with self.output:
             clear_output(wait=True)

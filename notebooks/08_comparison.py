@@ -445,8 +445,9 @@ panel = robustness_panel(
     "foc", fronts["foc", 0], [ch_foc[k].gains for k in keys], labels=list(keys),
     trajectory=trajectory, t_load=t_load,
 )  # fmt: skip
-moved_J = panel.settings(J=0.8, load=20.0)
+moved_J = panel.settings(J=0.8, load=20.0)  # a lighter rotor and the load step
 assert np.allclose(panel.nominal[:, 0], robust["foc"]["nominal"]["iae"], rtol=1e-9)
+assert abs(moved_J[0, 0] / panel.nominal[0, 0] - 1) < 0.01  # f1 at the floor barely moves
 panel
 
 # %% [markdown]
@@ -490,7 +491,7 @@ display(Markdown("\n".join(rows)))
 
 # %%
 plots.fronts_over_seeds(
-    {s_: [fronts[s_, sd][1] for sd in SEEDS] for s_ in ("six-step", "foc")},
+    {lab: [fronts[s_, sd][1] for sd in SEEDS] for s_, lab in (("six-step", "six-step"), ("foc", "FOC"))},
     title="The paper's motor: every seed's front",
 )
 

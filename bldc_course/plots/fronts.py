@@ -677,8 +677,7 @@ def fronts_over_seeds(fronts, *, title=None):
     -------
     matplotlib.figure.Figure
         f2 (-) against f1 (rad s): every front a thin line, one colour per label, and its
-        end points marked; f1 on a logarithmic axis (the slow ends of some seeds lie tens
-        of per cent above the fast ends of all).
+        end points marked.
     """
     if not fronts:
         raise ValueError("fronts: give at least one label")
@@ -695,7 +694,7 @@ def fronts_over_seeds(fronts, *, title=None):
             ax.plot(F[o, 0], F[o, 1], "-", color=f"C{j % 10}", lw=0.9, alpha=0.7,
                     label=f"{lab} ({len(runs)} seeds)" if s == 0 else None)  # fmt: skip
             ax.plot(F[o[[0, -1]], 0], F[o[[0, -1]], 1], "o", color=f"C{j % 10}", ms=4)
-    ax.set_xscale("log")
+    ax.ticklabel_format(axis="x", style="plain", useOffset=False)
     finish(ax, _IAE_LABEL, _THD_LABEL, title or "Fronts of several seeds")
     return fig
 
