@@ -302,9 +302,9 @@ assert abs(f_peak - f6) < 0.03 * f6
 # `bldc_course.tuning.PositionPIDProblem` (3 gains, 2 objectives, a constraint that marks
 # a failed simulation), its evaluator simulates a whole population in one batch on the
 # default trajectory with the switching inverter, and the search box comes from FOC's
-# speed-loop bandwidth (lecture 6). pymoo does the rest: `NSGA2(pop_size=10)`,
-# `minimize(problem, algorithm, ("n_gen", 30), seed=...)`: 300 evaluations, one or two
-# seconds.
+# speed-loop bandwidth (`default_position_bounds`; its docstring gives the reasons).
+# pymoo does the rest: `NSGA2(pop_size=10)`, `minimize(problem, algorithm, ("n_gen", 30),
+# seed=...)`: 300 evaluations, one or two seconds.
 
 # %%
 evaluator = make_evaluator("foc", trajectory=trajectory)

@@ -78,8 +78,8 @@ drive = DrivePars()
 trajectory = default_trajectory(seed=0)
 W_MAX = LoopCfg().w_max  # speed-reference limit (rad/s)
 SPEED = {s_: default_gains(s_)["speed"] for s_ in ("six-step", "foc")}  # lecture 4's PIs
-# The reading of f2 under which every verdict below holds: the share of the torque's
-# energy above 50 Hz against the energy below (lecture 6), of a run on the step reference.
+# The reading of f2 under which every verdict below holds: sqrt(E_high / E_low), the
+# torque's energy above 50 Hz over that below (lecture 6), of a run on the step reference.
 READING = "f2 = 50 Hz band split of the torque of a step-reference run"
 np.set_printoptions(precision=5, suppress=True)
 
@@ -491,7 +491,7 @@ display(Markdown("\n".join(rows)))
 
 # %%
 plots.fronts_over_seeds(
-    {lab: [fronts[s_, sd][1] for sd in SEEDS] for s_, lab in (("six-step", "six-step"), ("foc", "FOC"))},
+    {lab: [fronts[s_, sd][1] for sd in SEEDS] for s_, lab in (("six-step",) * 2, ("foc", "FOC"))},
     title="The paper's motor: every seed's front",
 )
 
