@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._common import TIME_LABEL, figure, finish, n_candidates, series, window
+from ._common import TIME_LABEL, figure, finish, is_six_step, n_candidates, series, window
 
 __all__ = [
     "pareto_front",
@@ -643,8 +643,11 @@ def dq_currents(result, t_window=None, *, k=0, title=None):
     matplotlib.figure.Figure
         Top: ``i_q,ref`` and ``i_q`` (A) against time (ms); bottom: ``i_d`` (mA).
     """
-    if "iq" not in result.series or "iq_ref" not in result.series:
-        raise ValueError("result: no d and q currents recorded (is it a FOC run?)")
+    if is_six_step(result):
+        raise ValueError(
+            "dq_currents: a six-step run has no q-current reference (its speed PI sets a "
+            "duty); pass a FOC run"
+        )
     fig, axes = figure(2, 1, height=5.2, sharex=True)
     ax, axd = axes[0, 0], axes[1, 0]
     mask, t = window(result, t_window)
@@ -692,7 +695,8 @@ def fronts_over_seeds(fronts, *, title=None):
             F = _front_xf(r)[1] if pair else np.asarray(r, dtype=float).reshape(-1, 2)
             o = np.argsort(F[:, 0], kind="stable")
             ax.plot(F[o, 0], F[o, 1], "-", color=f"C{j % 10}", lw=0.9, alpha=0.7,
-                    label=f"{lab} ({len(runs)} seeds)" if s == 0 else None)  # fmt: skip
+                    label=f"{lab} ({len(runs)} seed{'s' * (len(runs) != 1)})" if s == 0
+                    else None)  # fmt: skip
             ax.plot(F[o[[0, -1]], 0], F[o[[0, -1]], 1], "o", color=f"C{j % 10}", ms=4)
     ax.ticklabel_format(axis="x", style="plain", useOffset=False)
     finish(ax, _IAE_LABEL, _THD_LABEL, title or "Fronts of several seeds")
