@@ -11,6 +11,13 @@ kernel can take the reference at every control sample.
 same seed gives the same reference to the bit. Its defaults are the tuning reference:
 0.6 s, moves every 0.1 s (at 0, 0.1, ..., 0.4 s) to targets uniform in +-pi rad, then a
 final hold of 0.2 s in which a well-tuned loop settles.
+
+:func:`smooth_trajectory` is a reference the drive can follow: seeded random targets
+reached by jerk-limited moves (a double-S profile with limited speed, acceleration and
+jerk, well inside the drive's limits, :func:`drive_limits`), each followed by a seeded
+random hold. With steps the speed limit decides the IAE (a step of ``d`` costs at least
+``d^2 / (2 w_max)``); a followable reference makes f1 measure tracking.
+:func:`reference_trajectory` picks one of the kinds in :data:`REFERENCES` by name.
 """
 
 from __future__ import annotations
@@ -20,7 +27,17 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["Trajectory", "random_trajectory", "time_optimal_motion"]
+__all__ = [
+    "Trajectory",
+    "SmoothTrajectory",
+    "random_trajectory",
+    "smooth_trajectory",
+    "drive_limits",
+    "scurve_durations",
+    "REFERENCES",
+    "reference_trajectory",
+    "time_optimal_motion",
+]
 
 # Tolerance (s) when fitting moves into a duration, so that 0.4 / 0.1 counts as 4.
 _T_TOL = 1e-12
@@ -459,3 +476,333 @@ def time_optimal_motion(traj, motor, drive, w_max, duty_max=1.0, fs=1e5, current
         a = math.exp(-1.0 / (fs * motor.Ls / R))
         torque = lfilter([1.0 - a], [1.0, -a], torque)
     return t, theta, torque
+
+
+# --- a reference the drive can follow ---------------------------------------------------
+#: Defaults of :func:`smooth_trajectory` as fractions of :func:`drive_limits` (-): the
+#: speed at half the cascade's speed limit (the position PID can then add as much again
+#: to correct an error), the acceleration at a twentieth of the torque limit over J
+#: (6.4e3 rad/s^2 for the paper's motor: six-step's 61 mN m at 50 rad/s is the smaller
+#: limit; 50 rad/s in 9.8 ms, a torque of 3.1 mN m), the jerk such that the acceleration
+#: builds up in 2 ms.
+SMOOTH_SPEED_FRACTION = 0.5
+SMOOTH_ACCEL_FRACTION = 0.05
+SMOOTH_JERK_TIME = 2e-3
+
+
+def drive_limits(motor=None, drive=None, loop=None, speed=None):
+    """The speed (rad/s) and acceleration (rad/s^2) limits of the cascade's drive.
+
+    The speed limit is the position PID's output limit ``loop.w_max``. The torque limit
+    is the smaller of the two schemes' at ``speed``: FOC's q-current limit,
+    ``1.5 ke i_max`` (N m), and six-step's torque at full duty, ``ke (duty_max Vdc -
+    2 ke w) / R``; less friction ``B w``, over ``J``. A reference within both can be
+    followed by either scheme, so the two compare on the same reference.
+
+    Parameters
+    ----------
+    motor, drive, loop : MotorPars, DrivePars, LoopCfg, optional
+        Defaults: the paper's motor, 12 V, the default cascade.
+    speed : float, optional
+        Speed at which the torque is taken (rad/s), default ``loop.w_max``.
+
+    Returns
+    -------
+    w_max : float
+        Speed limit (rad/s).
+    a_max : float
+        Acceleration limit (rad/s^2), > 0 (or <= 0 if the drive has no torque left at
+        ``speed``).
+    """
+    from .params import DrivePars, MotorPars
+    from .simulate import LoopCfg
+
+    m = motor or MotorPars()
+    d = drive or DrivePars()
+    lp = loop or LoopCfg()
+    w = lp.w_max if speed is None else float(speed)
+    t_foc = 1.5 * m.ke * lp.i_max
+    t_six = m.ke * (lp.duty_max * d.Vdc - 2.0 * m.ke * w) / m.R
+    return lp.w_max, (min(t_foc, t_six) - m.B * w) / m.J
+
+
+def scurve_durations(distance, v_max, a_max, j_max):
+    """Phase lengths of the rest-to-rest double-S move (Biagiotti and Melchiorri, 3.4).
+
+    Parameters
+    ----------
+    distance : float
+        Length of the move (rad), >= 0.
+    v_max, a_max, j_max : float
+        Limits (rad/s, rad/s^2, rad/s^3), > 0.
+
+    Returns
+    -------
+    Tj : float
+        Length of each jerk phase (s).
+    Ta : float
+        Length of the acceleration (and of the deceleration) (s).
+    Tv : float
+        Length of the cruise (s); the move lasts ``2 Ta + Tv``.
+    """
+    D = abs(float(distance))
+    if D == 0.0:
+        return 0.0, 0.0, 0.0
+    if v_max * j_max >= a_max * a_max:
+        Tj = a_max / j_max
+        Ta = Tj + v_max / a_max
+    else:
+        Tj = math.sqrt(v_max / j_max)
+        Ta = 2.0 * Tj
+    Tv = D / v_max - Ta
+    if Tv < 0.0:  # v_max is not reached
+        Tv = 0.0
+        if D >= 2.0 * a_max**3 / j_max**2:
+            Tj = a_max / j_max
+            Ta = 0.5 * Tj + math.sqrt((0.5 * Tj) ** 2 + D / a_max)
+        else:
+            Tj = (D / (2.0 * j_max)) ** (1.0 / 3.0)
+            Ta = 2.0 * Tj
+    return Tj, Ta, Tv
+
+
+def _scurve_position(s, D, Tj, Ta, Tv, j):
+    """Travelled distance (rad) at times ``s`` (s) into a double-S move of ``D`` > 0."""
+    durs = [Tj, Ta - 2 * Tj, Tj, Tv, Tj, Ta - 2 * Tj, Tj]
+    jerks = [j, 0.0, -j, 0.0, -j, 0.0, j]
+    starts = np.concatenate(([0.0], np.cumsum(durs)))
+    p0, v0, a0 = [0.0], [0.0], [0.0]
+    for dur, jk in zip(durs, jerks, strict=True):  # the state at each phase's start
+        p, v, a = p0[-1], v0[-1], a0[-1]
+        p0.append(p + v * dur + a * dur**2 / 2 + jk * dur**3 / 6)
+        v0.append(v + a * dur + jk * dur**2 / 2)
+        a0.append(a + jk * dur)
+    k = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, 6)
+    u = s - starts[k]
+    jk = np.asarray(jerks)[k]
+    x = np.asarray(p0)[k] + np.asarray(v0)[k] * u + np.asarray(a0)[k] * u**2 / 2 + jk * u**3 / 6
+    # from the nearer end, so that rounding never leaves [0, D] or misses D at the end
+    return np.where(s >= starts[-1], D, np.clip(x, 0.0, D))
+
+
+@dataclass(frozen=True)
+class SmoothTrajectory(Trajectory):
+    """A move-and-hold reference whose moves are double-S profiles (C2: continuous
+    position, speed and acceleration) with limited speed, acceleration and jerk.
+
+    Parameters
+    ----------
+    duration, times, targets, theta0, load_steps, seed
+        As :class:`Trajectory`; ``ramp`` must be 0 (each move's length follows from its
+        distance and the limits, :func:`scurve_durations`).
+    v_max : float
+        Speed limit of the moves (rad/s), > 0.
+    a_max : float
+        Acceleration limit (rad/s^2), > 0.
+    j_max : float
+        Jerk limit (rad/s^3), > 0.
+
+    Notes
+    -----
+    Each move must end before the next starts and by ``duration``.
+    """
+
+    v_max: float = 50.0
+    a_max: float = 6.4e3
+    j_max: float = 3.2e6
+
+    def __post_init__(self):
+        super().__post_init__()
+        o = "SmoothTrajectory"
+        if self.ramp != 0.0:
+            raise ValueError(f"{o}.ramp = {self.ramp!r}: must be 0 (moves are double-S profiles)")
+        for name in ("v_max", "a_max", "j_max"):
+            unit = {"v_max": "rad/s", "a_max": "rad/s^2", "j_max": "rad/s^3"}[name]
+            v = _real(f"{o}.{name}", getattr(self, name), lo=0.0, lo_open=True, why=f" ({unit})")
+            object.__setattr__(self, name, v)
+        ends = self.move_ends
+        nxt = list(self.times[1:]) + [self.duration]
+        for i, (e, t1) in enumerate(zip(ends, nxt, strict=True)):
+            if e > t1 + _T_TOL:
+                raise ValueError(
+                    f"{o}: move {i} ends at {e:.6g} s, after "
+                    + ("the end of the run" if i == len(ends) - 1 else "the next move starts")
+                    + f" ({t1:.6g} s); allowed is a move that ends before"
+                )
+
+    @property
+    def move_ends(self):
+        """End time of each move (s)."""
+        prev = [self.theta0] + list(self.targets[:-1])
+        return tuple(
+            t0 + 2 * ta + tv
+            for t0, a, b in zip(self.times, prev, self.targets, strict=True)
+            for _, ta, tv in [scurve_durations(b - a, self.v_max, self.a_max, self.j_max)]
+        )
+
+    @property
+    def final_hold(self) -> float:
+        """Time from the end of the last move to the end of the run (s)."""
+        return self.duration - self.move_ends[-1]
+
+    def reference(self, t):
+        """Position reference at times ``t`` (rad): :meth:`Trajectory.reference` with
+        double-S moves."""
+        t = _times(t)
+        theta = np.full(t.shape, self.theta0, dtype=float)
+        prev = self.theta0
+        for t0, b in zip(self.times, self.targets, strict=True):
+            D = b - prev
+            Tj, Ta, Tv = scurve_durations(D, self.v_max, self.a_max, self.j_max)
+            on = t >= t0
+            if D != 0.0:
+                x = _scurve_position(t[on] - t0, abs(D), Tj, Ta, Tv, self.j_max)
+                theta[on] = prev + math.copysign(1.0, D) * x
+            else:
+                theta[on] = b
+            prev = b
+        return theta if theta.ndim else float(theta)
+
+
+def smooth_trajectory(
+    duration=0.6,
+    seed=0,
+    amplitude=math.pi,
+    hold=(0.03, 0.08),
+    hold_final=0.15,
+    v_max=None,
+    a_max=None,
+    j_max=None,
+    motor=None,
+    drive=None,
+    loop=None,
+    theta0=0.0,
+    load_steps=(),
+):
+    """A seeded random move-and-hold reference the drive can follow.
+
+    From ``theta0`` at rest, draw (``numpy.random.default_rng(seed)``) a hold uniform in
+    ``hold`` and a target uniform in ``[-amplitude, amplitude]``; after the hold, move to
+    the target along a double-S profile (:class:`SmoothTrajectory`), and repeat while the
+    move and ``hold_final`` still fit in ``duration`` (the draw that does not fit is
+    dropped). The same seed gives the same reference to the bit.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the run (s), > 0.
+    seed : int
+        Seed (-), a whole number >= 0.
+    amplitude : float
+        Targets uniform in +-amplitude (rad), >= 0.
+    hold : (float, float)
+        Range of the hold before each move (s), ``0 < lo <= hi``.
+    hold_final : float
+        Shortest hold after the last move (s), ``0 <= hold_final < duration``.
+    v_max, a_max, j_max : float, optional
+        Limits (rad/s, rad/s^2, rad/s^3). Defaults: :data:`SMOOTH_SPEED_FRACTION` of the
+        speed limit and :data:`SMOOTH_ACCEL_FRACTION` of the acceleration limit of
+        :func:`drive_limits`, the jerk that builds the acceleration in
+        :data:`SMOOTH_JERK_TIME`. ``v_max`` above the speed limit or ``a_max`` above the
+        acceleration limit at ``v_max`` is refused: the drive could not follow.
+    motor, drive, loop : MotorPars, DrivePars, LoopCfg, optional
+        The drive whose limits bound the reference; defaults as :func:`drive_limits`.
+    theta0 : float
+        Start position (rad).
+    load_steps : sequence of (float, float)
+        As :class:`Trajectory`.
+
+    Returns
+    -------
+    SmoothTrajectory
+
+    Raises
+    ------
+    ValueError
+        On an out-of-range argument, limits beyond the drive's, or when not one move fits.
+    """
+    duration = _real("duration", duration, lo=0.0, lo_open=True, why=" (s)")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r}: must be a whole number >= 0")
+    amplitude = _real("amplitude", amplitude, lo=0.0, why=" (rad)")
+    hold_final = _real("hold_final", hold_final, lo=0.0, why=" (s)")
+    if hold_final >= duration:
+        raise ValueError(
+            f"hold_final = {hold_final!r} s: must be shorter than duration = {duration!r} s"
+        )
+    if np.ndim(hold) != 1 or len(hold) != 2:
+        raise ValueError(f"hold = {hold!r}: must be a pair (shortest, longest) in s")
+    h_lo = _real("hold[0]", hold[0], lo=0.0, lo_open=True, why=" (s)")
+    h_hi = _real("hold[1]", hold[1], lo=h_lo, why=" (s), at least hold[0]")
+    w_lim, _ = drive_limits(motor, drive, loop)
+    v = SMOOTH_SPEED_FRACTION * w_lim if v_max is None else v_max
+    v = _real("v_max", v, lo=0.0, lo_open=True, why=" (rad/s)")
+    if v > w_lim:
+        raise ValueError(
+            f"v_max = {v!r} rad/s: allowed is 0 < v_max <= {w_lim:g} rad/s, the speed limit "
+            "of the cascade (LoopCfg.w_max)"
+        )
+    a_lim = drive_limits(motor, drive, loop, speed=v)[1]
+    a = SMOOTH_ACCEL_FRACTION * a_lim if a_max is None else a_max
+    a = _real("a_max", a, lo=0.0, lo_open=True, why=" (rad/s^2)")
+    if a > a_lim:
+        raise ValueError(
+            f"a_max = {a!r} rad/s^2: allowed is 0 < a_max <= {a_lim:.4g} rad/s^2, the "
+            f"drive's torque limit over J at v_max = {v:g} rad/s"
+        )
+    j = a / SMOOTH_JERK_TIME if j_max is None else j_max
+    j = _real("j_max", j, lo=0.0, lo_open=True, why=" (rad/s^3)")
+    rng = np.random.default_rng(int(seed))
+    times, targets = [], []
+    t, prev = 0.0, float(theta0)
+    while True:
+        h = rng.uniform(h_lo, h_hi)
+        x = rng.uniform(-amplitude, amplitude)
+        _, ta, tv = scurve_durations(x - prev, v, a, j)
+        if t + h + 2 * ta + tv + hold_final > duration:
+            break
+        times.append(t + h)
+        targets.append(x)
+        t, prev = t + h + 2 * ta + tv, x
+    if not times:
+        raise ValueError(
+            f"duration = {duration!r} s: not one move (hold {h_lo:g}-{h_hi:g} s, a move of up "
+            f"to {2 * amplitude:g} rad at {v:g} rad/s) fits before the final hold of "
+            f"{hold_final:g} s"
+        )
+    return SmoothTrajectory(
+        duration=duration, times=tuple(times), targets=tuple(targets), theta0=theta0,
+        load_steps=tuple(load_steps), seed=int(seed), v_max=v, a_max=a, j_max=j,
+    )  # fmt: skip
+
+
+#: The kinds of reference :func:`reference_trajectory` makes: the paper's steps
+#: (:func:`random_trajectory`'s defaults) and one the drive can follow
+#: (:func:`smooth_trajectory`'s).
+REFERENCES = ("steps", "smooth")
+
+
+def reference_trajectory(kind="steps", seed=0, duration=None, motor=None, drive=None, loop=None):
+    """The tuning reference of a kind in :data:`REFERENCES`.
+
+    Parameters
+    ----------
+    kind : str
+        ``"steps"`` (the paper's) or ``"smooth"`` (:func:`smooth_trajectory`).
+    seed : int
+        Seed of the reference.
+    duration : float, optional
+        Length (s); default 0.6 s.
+    motor, drive, loop : optional
+        The drive whose limits bound a smooth reference.
+
+    Returns
+    -------
+    Trajectory
+    """
+    if kind not in REFERENCES:
+        raise ValueError(f"reference = {kind!r}: allowed are {', '.join(REFERENCES)}")
+    kw = {} if duration is None else {"duration": duration}
+    if kind == "steps":
+        return random_trajectory(seed=seed, **kw)
+    return smooth_trajectory(seed=seed, motor=motor, drive=drive, loop=loop, **kw)

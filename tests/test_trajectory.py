@@ -220,3 +220,79 @@ def test_time_optimal_motion_refuses_what_it_cannot_do():
     crowded = Trajectory(duration=0.1, times=(0.0, 0.01, 0.02), targets=(0.0, 3.0, 0.0))
     with pytest.raises(ValueError, match="does not end"):
         time_optimal_motion(crowded, m, d, w_max=100.0)
+
+
+# --- the smooth reference (issue 19) ----------------------------------------------------
+from bldc_course.trajectory import (  # noqa: E402
+    SmoothTrajectory,
+    drive_limits,
+    reference_trajectory,
+    smooth_trajectory,
+)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 5, 11])
+def test_smooth_reference_respects_its_limits_and_the_drives(seed):
+    tr = smooth_trajectory(seed=seed)
+    w_lim, _ = drive_limits()
+    a_lim = drive_limits(speed=tr.v_max)[1]
+    assert tr.v_max <= w_lim and tr.a_max <= a_lim
+    dt = 2e-6
+    t = np.arange(0.0, tr.duration, dt)
+    r = tr.reference(t)
+    v = np.diff(r) / dt
+    a = np.diff(v) / dt
+    j = np.diff(a) / dt
+    # numerical derivatives: speed and acceleration within their limits to the
+    # differencing error, jerk to one sample's rounding (a jerk phase ends inside a step)
+    assert np.max(np.abs(v)) <= tr.v_max * (1 + 1e-6)
+    assert np.max(np.abs(a)) <= tr.a_max * (1 + 1e-3)
+    assert np.max(np.abs(j)) <= tr.j_max * (1 + 1e-2)
+    # continuous: no step anywhere (a step of 1 rad would be 5e5 rad/s here)
+    assert np.max(np.abs(v)) > 0.5 * tr.v_max
+
+
+def test_smooth_reference_has_holds_and_reaches_each_target():
+    tr = smooth_trajectory(seed=2)
+    assert tr.n_moves >= 2 and tr.final_hold >= 0.15 - 1e-12
+    prev_end = 0.0
+    for t0, t1, x in zip(tr.times, tr.move_ends, tr.targets, strict=True):
+        assert t0 - prev_end >= 0.03 - 1e-12  # a hold before every move
+        hold = np.linspace(t1, t1 + 0.02, 50)
+        assert np.all(tr.reference(hold) == x)  # at rest on the target, exactly
+        prev_end = t1
+    assert np.all(tr.reference(np.linspace(0, tr.times[0], 20)) == tr.theta0)
+
+
+def test_smooth_reference_same_seed_same_bits():
+    t = np.linspace(0, 0.6, 6001)
+    a = smooth_trajectory(seed=4).reference(t)
+    assert a.tobytes() == smooth_trajectory(seed=4).reference(t).tobytes()
+    assert not np.array_equal(a, smooth_trajectory(seed=5).reference(t))
+    assert reference_trajectory("smooth", seed=4) == smooth_trajectory(seed=4)
+    assert reference_trajectory("steps", seed=4) == random_trajectory(seed=4)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [({"v_max": 150.0}, "v_max = 150.0 rad/s: allowed is 0 < v_max <= 100"),
+     ({"a_max": 1e6}, "a_max = 1000000.0 rad/s\\^2: allowed is 0 < a_max <="),
+     ({"j_max": -1.0}, "j_max = -1.0: allowed is j_max > 0"),
+     ({"seed": -1}, "seed = -1: must be a whole number >= 0"),
+     ({"hold": (0.05, 0.01)}, "hold\\[1\\] = 0.01"),
+     ({"duration": 0.17}, "not one move"),
+     ({"hold_final": 1.0}, "hold_final = 1.0 s: must be shorter")],
+)  # fmt: skip
+def test_smooth_reference_refuses_bad_input_in_one_line(kw, match):
+    with pytest.raises(ValueError, match=match) as err:
+        smooth_trajectory(**kw)
+    assert "\n" not in str(err.value)
+
+
+def test_smooth_trajectory_refuses_overlapping_moves():
+    with pytest.raises(ValueError, match="move 0 ends at .* after the next move starts"):
+        SmoothTrajectory(duration=1.0, times=(0.0, 0.01), targets=(3.0, 0.0))
+    with pytest.raises(ValueError, match="ramp"):
+        SmoothTrajectory(duration=1.0, times=(0.0,), targets=(0.1,), ramp=0.1)
+    with pytest.raises(ValueError, match="reference = 'ramp'"):
+        reference_trajectory("ramp")
