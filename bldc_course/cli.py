@@ -100,6 +100,39 @@ def _finite_or_none(x):
     return x if math.isfinite(x) else None
 
 
+def _reading_options(parser):
+    """``--objective READING`` and ``--reference KIND`` (closed loop and tune)."""
+    from .objectives import READINGS
+    from .trajectory import REFERENCES
+
+    names = ", ".join(f"{r.name}[:{r.param} ({r.param_unit}), default {r.default:g}]"
+                      for r in READINGS.values())  # fmt: skip
+    parser.add_argument(
+        "--objective",
+        metavar="READING",
+        default=None,
+        help=f"reading of the torque objective f2: {names} (default: band:50)",
+    )
+    parser.add_argument(
+        "--reference",
+        choices=list(REFERENCES),
+        default="steps",
+        help="kind of trajectory: the paper's steps, or a smooth one the drive can follow "
+        "(default: %(default)s)",
+    )
+
+
+def _reading_kwargs(a):
+    """The ClosedLoop keywords of ``--objective``/``--reference`` (none for the defaults, so
+    a default run is described as before)."""
+    kw = {}
+    if a.objective is not None:
+        kw["objective"] = a.objective
+    if a.reference != "steps":
+        kw["reference"] = a.reference
+    return kw
+
+
 def _parser():
     p = _OneLineParser(prog="python -m bldc_course", description=_DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
@@ -156,6 +189,7 @@ def _parser():
         default=None,
         help=f"DC-link voltage (V) (default: {DrivePars().Vdc:g})",
     )
+    _reading_options(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser(
         "tune",
@@ -189,6 +223,7 @@ def _parser():
         default="switching",
         help="inverter model (default: %(default)s)",
     )
+    _reading_options(t)
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     d = sub.add_parser(
         "design",
@@ -210,9 +245,10 @@ def _simulate(a) -> dict:
     drive = DrivePars() if a.vdc is None else DrivePars(Vdc=a.vdc)
     open_loop = a.duty is not None or a.vd is not None or a.vq is not None
     if open_loop:
-        if a.position_gains or a.speed_gains:
+        if a.position_gains or a.speed_gains or _reading_kwargs(a):
             raise ParameterError(
-                "--position-gains/--speed-gains are for closed loop; drop --duty/--vd/--vq"
+                "--position-gains/--speed-gains/--objective/--reference are for closed loop; "
+                "drop --duty/--vd/--vq"
             )
         if a.scheme == "six-step":
             if a.vd is not None or a.vq is not None:
@@ -250,11 +286,15 @@ def _simulate(a) -> dict:
         drive=drive,
         cfg=SimCfg(fidelity=a.inverter),
         load_torque=a.load_torque,
+        **_reading_kwargs(a),
     )
     out = _summary(res)
     obj = res.objectives
     out["iae"] = _finite_or_none(obj["iae"])
     out["thd"] = _finite_or_none(obj["thd"])
+    if _reading_kwargs(a):
+        out["objective"] = res.settings["objective"]
+        out["objective_unit"] = res.settings["objective_unit"]
     out["final_error"] = _finite_or_none(obj["final_error"])
     out["failed"] = bool(obj["failed"])
     return out
@@ -306,12 +346,15 @@ def _print_human(d):
         elif k == "reason":
             if v is not None:
                 print(f"{k:<17s}{v}")
+        elif k == "objective_unit":
+            continue
         else:
-            shown = v if isinstance(v, bool) or v is None else f"{v:.6g}"
+            shown = v if isinstance(v, (bool, str)) or v is None else f"{v:.6g}"
             note = _NOTES.get(k, "")
             if k == "torque_ripple" and v is None and d.get("torque_mean") is not None:
                 note = "(|torque_mean| below a tenth of the torque's RMS: see torque_ac_rms)"
-            print(f"{k:<17s}{shown} {_UNITS.get(k, '')}  {note}".rstrip())
+            unit = d.get("objective_unit", "-") if k == "thd" else _UNITS.get(k, "")
+            print(f"{k:<17s}{shown} {unit}  {note}".rstrip())
 
 
 def _tune(a) -> int:
@@ -353,7 +396,7 @@ def _tune(a) -> int:
     from .defaults import default_position_bounds
     from .tuning import check_population_memory
 
-    ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter))
+    ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter), **_reading_kwargs(a))
     try:
         check_population_memory(a.pop, ev)  # before --out is made
     except ParameterError as err:

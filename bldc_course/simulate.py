@@ -114,6 +114,24 @@ class LoopCfg:
             pass  # differences of the ideal angle: allowed, a filtered ideal speed
 
 
+def _reading(objective, f_cut):
+    """The reading of f2 (``objectives.READINGS``) and its parameter; ``f_cut`` is the
+    band reading's cutoff (Hz), kept as its own keyword."""
+    spec = obj.READING_DEFAULT if objective is None else objective
+    try:
+        reading, value = obj.parse_reading(spec)
+        if f_cut is not None:
+            if reading.name != "band" or ":" in spec:
+                raise ValueError(
+                    f"f_cut = {f_cut!r} with objective = {spec!r}: f_cut is the band "
+                    "reading's parameter; give it once (objective='band:F' or f_cut=F)"
+                )
+            return reading, f_cut  # checked with the record (check_cutoff), as before
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
+    return reading, value
+
+
 def default_trajectory(seed: int = 0, duration: float | None = None):
     """The tuning reference: :func:`bldc_course.trajectory.random_trajectory` defaults.
 
@@ -420,21 +438,37 @@ class ClosedLoop(_Prepared):
     Everything but the position PID's gains is fixed here and checked once: the scheme,
     motor, drive and kernel settings, the cascade's limits and sensors, the speed (and
     current) PI, the trajectory sampled at the control instants, the load, the output
-    rate and the torque objective's cutoff. A tuning run or a widget builds one and calls
-    :meth:`run` for every candidate (as pymoo's ``Problem`` and motulator's
+    rate, the torque objective's reading (``objective``, with its parameter) and, without
+    a trajectory, the kind of reference (``reference``). A tuning run or a widget builds
+    one and calls :meth:`run` for every candidate (as pymoo's ``Problem`` and motulator's
     ``Simulation`` reuse their setting); :func:`simulate` is ``ClosedLoop(...).run(...)``.
     The parameters are :func:`simulate`'s except ``position_gains``.
     """
 
     def __init__(self, scheme="six-step", *, speed_gains=None, current_gains=None,
                  trajectory=None, seed=0, duration=None, motor=None, drive=None, cfg=None,
-                 loop=None, inverter=None, load_torque=0.0, dt_out=1e-4, f_cut=None):  # fmt: skip
+                 loop=None, inverter=None, load_torque=0.0, dt_out=1e-4, f_cut=None,
+                 objective=None, reference="steps"):  # fmt: skip
         motor, drive, cfg, loop = _resolve(motor, drive, cfg, loop, inverter, scheme)
+        reading, rparam = _reading(objective, f_cut)
         if trajectory is None:
             try:
-                trajectory = default_trajectory(seed=seed)
+                if reference == "steps":
+                    trajectory = default_trajectory(seed=seed)
+                else:
+                    from .trajectory import reference_trajectory
+
+                    trajectory = reference_trajectory(reference, seed=seed, motor=motor,
+                                                      drive=drive, loop=loop)  # fmt: skip
             except ValueError as err:
                 raise ParameterError(str(err)) from None
+        elif reference != "steps":
+            raise ParameterError(
+                f"reference = {reference!r} and a trajectory: give one of them (reference "
+                "names the kind of trajectory made when none is given)"
+            )
+        if reading.name == "hold":  # the reading is made under its load
+            load_torque = guards.scalar("load_torque", load_torque, "N m") + rparam
         if duration is None:
             duration = getattr(trajectory, "duration", None)
         n_per = guards.check_duration(duration, drive)
@@ -457,7 +491,8 @@ class ClosedLoop(_Prepared):
         self.n_out = int(math.floor(dur / dt_out + 1e-9)) + 1
         self.check_batch(1)
         try:  # the check torque_distortion makes on the bins, before the cost of a run
-            self._fc, self._fs = obj.check_cutoff(obj.F_CUT_DEFAULT if f_cut is None else f_cut,
+            self._fc, self._fs = obj.check_cutoff(rparam if reading.name == "band"
+                                                  else obj.F_CUT_DEFAULT,
                                                   1.0 / dt_out, self.n_out - 1)  # fmt: skip
         except ValueError as err:
             raise ParameterError(
@@ -475,6 +510,8 @@ class ClosedLoop(_Prepared):
                          t_stat=round(0.5 * n_per) * T, dt_out=dt_out)  # fmt: skip
         self.cpar = closed_cpar(scheme, ctl.MODE_CLOSED, spd, cur, loop, drive, dflt["Tf"])
         self.trajectory = trajectory
+        self.reading, self.reading_param = reading, rparam
+        self._reading_setup(dt_out, T, loop)
         self.settings = {
             "scheme": scheme,
             "fidelity": cfg.fidelity,
@@ -485,7 +522,39 @@ class ClosedLoop(_Prepared):
             "current_gains": cur.tolist(),
             "loop": dict(vars(loop)),
             "gains_source": dflt["source"],
+            "objective": reading.label(rparam),
+            "objective_unit": reading.unit,
         }
+
+    def _reading_setup(self, dt_out, T, loop):
+        """What the torque reading needs of the run, made once: a check that the
+        reference has a hold (``hold``; one without is refused), the cruise speed
+        (``harmonic``: the smooth reference's speed limit, else the cascade's)."""
+        name = self.reading.name
+        if name == "hold":
+            # the reference the controller used at each output sample (its control instant)
+            k = np.minimum(np.floor(np.arange(self.n_out) * dt_out / T + 1e-9).astype(int),
+                           self.n_per - 1)  # fmt: skip
+            if not obj.hold_mask(self.ref[k]).any():
+                raise ParameterError("objective hold: the reference has no hold to measure in")
+        elif name == "harmonic":
+            w = getattr(self.trajectory, "v_max", None) or loop.w_max
+            self._w_cruise = obj.CRUISE_FRACTION * float(w)
+
+    def _f2(self, out):
+        """f2 of a batch's samples under the prepared reading (rows: candidates)."""
+        name = self.reading.name
+        if name == "band":
+            return obj.f2_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], self._fs, self._k_cut)
+        if name == "hold":  # the holds of the reference the run records (as hold_error's)
+            return obj.hold_ripple_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:],
+                                        obj.hold_mask(out[0, K.CH_REF]))  # fmt: skip
+        th = np.ascontiguousarray(out[:, K.CH_TH])
+        return obj.harmonic_ripple_rows(
+            np.ascontiguousarray(out[:, K.CH_TEM, 1:]), th, 1.0 / self._fs,
+            float(self.motor.p * int(self.reading_param)),
+            np.full(th.shape[0], self._w_cruise),
+        )  # fmt: skip
 
     def run(self, position_gains=None) -> Result:
         """Simulate one position-gain set or a batch of them (one kernel call).
@@ -519,7 +588,7 @@ class ClosedLoop(_Prepared):
         ok = (st[:, K.S_FAIL] <= 0) & ~np.atleast_1d(res.stats["failed"])
         with np.errstate(all="ignore"):
             f1 = obj.iae_rows(np.diff(res.t), ref_s, th_s)
-            f2 = obj.f2_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], self._fs, self._k_cut)
+            f2 = self._f2(out)
             f1, f2, failed = obj.safe_objectives(f1, f2, ok)
             hold, _ = obj.hold_rows(ref_s, th_s)
         final = np.where(failed, obj.PENALTY_IAE, np.abs(ref_s[:, -1] - th_s[:, -1]))
@@ -677,6 +746,8 @@ def simulate(
     load_torque: float = 0.0,
     dt_out: float = 1e-4,
     f_cut: float | None = None,
+    objective: str | None = None,
+    reference: str = "steps",
 ) -> Result:
     """Cascaded position control, closed loop, for a batch of position-gain sets.
 
@@ -707,6 +778,15 @@ def simulate(
         torque bin means (f2).
     f_cut : float, optional
         Cutoff of the torque objective (Hz); default ``objectives.F_CUT_DEFAULT``.
+    objective : str, optional
+        The reading of f2, ``"name"`` or ``"name:value"`` (``objectives.READINGS``):
+        ``"band"`` (default; the band split at ``f_cut``, e.g. ``"band:100"``), ``"hold"``
+        (torque ripple in the holds, N m, under a load added to ``load_torque``, default
+        ``"hold:0.005"``), ``"harmonic"`` (RMS of harmonic ``order`` of the electrical
+        angle while cruising, N m, default ``"harmonic:6"``).
+    reference : str
+        Kind of the default trajectory when none is given: ``"steps"`` (the paper's) or
+        ``"smooth"`` (:func:`~bldc_course.trajectory.smooth_trajectory`, seeded by ``seed``).
 
     Returns
     -------
@@ -736,4 +816,5 @@ def simulate(
         scheme, speed_gains=speed_gains, current_gains=current_gains, trajectory=trajectory,
         seed=seed, duration=duration, motor=motor, drive=drive, cfg=cfg, loop=loop,
         inverter=inverter, load_torque=load_torque, dt_out=dt_out, f_cut=f_cut,
+        objective=objective, reference=reference,
     ).run(position_gains)  # fmt: skip

@@ -385,13 +385,17 @@ def make_evaluator(scheme="six-step", **simulate_kwargs):
         ``"six-step"`` (trapezoidal) or ``"foc"``.
     **simulate_kwargs
         Passed on to :class:`~bldc_course.simulate.ClosedLoop` unchanged (motor, drive,
-        trajectory, duration, ...).
+        trajectory, duration, ...); among them ``objective``, the reading of f2
+        (``"band"``, ``"band:100"``, ``"hold:0.005"``, ``"harmonic:6"``:
+        :data:`bldc_course.objectives.READINGS`), and ``reference``, the kind of the
+        default trajectory (``"steps"`` or ``"smooth"``).
 
     Returns
     -------
     callable
         ``evaluate(X) -> (f1 (rad s), f2 (-), failed (bool))``, with attributes
         ``scheme``, ``simulate_kwargs``, ``description`` (recorded in the run settings),
+        ``objective`` (the reading, ``"name:value"``), ``objective_units`` (of f1, f2),
         ``run`` (the prepared :class:`~bldc_course.simulate.ClosedLoop`) and
         ``check_batch(n)``, which raises the :class:`~bldc_course.params.ParameterError`
         a batch of ``n`` candidates too large for memory would raise, without
@@ -418,6 +422,9 @@ def make_evaluator(scheme="six-step", **simulate_kwargs):
 
     evaluate.scheme = scheme
     evaluate.simulate_kwargs = kwargs
+    made = getattr(run, "settings", {})  # (a stand-in ClosedLoop may have none)
+    evaluate.objective = made.get("objective", "band")
+    evaluate.objective_units = (OBJECTIVE_UNITS[0], made.get("objective_unit", "-"))
     evaluate.run = run
     evaluate.check_batch = run.check_batch
     shown = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
@@ -742,7 +749,7 @@ def tune(
         "variables": list(VARIABLES),
         "variable_units": list(VARIABLE_UNITS),
         "objectives": list(OBJECTIVES),
-        "objective_units": list(OBJECTIVE_UNITS),
+        "objective_units": list(getattr(evaluator, "objective_units", OBJECTIVE_UNITS)),
         "evaluator": getattr(evaluator, "description", None)
         or getattr(evaluator, "__qualname__", repr(evaluator)),
     }

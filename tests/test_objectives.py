@@ -409,3 +409,158 @@ def test_band_energies_reproduce_torque_distortion():
     b = torque_band_energies(x, sq, fs, [0.0, 50.0, 500.0, fs / 2])
     f2 = torque_distortion(x, fs, 50.0, torque_sq=sq)
     assert np.sqrt(b[1:].sum() / b[0]) == pytest.approx(f2, rel=1e-9)
+
+
+# --- readings of f2 (issue 19) ----------------------------------------------------------
+from bldc_course import objectives as _obj  # noqa: E402
+
+
+def _bin_mean_cos(phi0, phi1):
+    """Exact mean of cos(phi) over a bin whose angle runs linearly from phi0 to phi1."""
+    return (np.sin(phi1) - np.sin(phi0)) / (phi1 - phi0)
+
+
+def test_hold_ripple_of_a_sine_in_each_hold_under_different_loads():
+    # reference: three holds of 0.1 s at 10 kHz, the load (mean torque) different in each;
+    # a 200 Hz ripple of 1.5 mN m; in the first 40 % of every hold a huge transient that
+    # the reading must not see
+    fs, n_hold = 1e4, 1000
+    r = np.repeat([0.0, 1.0, -2.0], n_hold)
+    r = np.append(r, r[-1])  # samples at the bin edges: one more than bins
+    t = np.arange(r.size - 1) / fs
+    x = 0.0015 * np.sin(2 * np.pi * 200 * t) + np.repeat([0.005, -0.003, 0.01], n_hold)
+    first_half = (np.arange(x.size) % n_hold) < 0.4 * n_hold
+    x[first_half] += 0.5 * np.cos(2 * np.pi * 30 * t[first_half])
+    # the bins where the reference jumps (bin 999 -> sample 1000) are not holds
+    mask = _obj.hold_mask(r)
+    assert not mask[n_hold - 1] and mask[n_hold - 2]
+    got = _obj.hold_ripple(x, r)
+    assert got == pytest.approx(0.0015 / math.sqrt(2), rel=1e-12)  # whole periods per hold
+
+
+def test_hold_ripple_adds_the_ripple_inside_the_bins():
+    # a constant torque per bin, but inside each bin a ripple of RMS 2 mN m (torque_sq)
+    r = np.zeros(501)
+    x = np.full(500, 0.004)
+    sq = x * x + 0.002**2
+    assert _obj.hold_ripple(x, r, sq) == pytest.approx(0.002, rel=1e-12)
+    assert _obj.hold_ripple(x, r) < 1e-15  # as sampled: no ripple (to rounding)
+
+
+def test_hold_ripple_refuses_a_reference_without_hold_and_bad_shapes():
+    with pytest.raises(ValueError, match="no hold"):
+        _obj.hold_ripple(np.ones(10), np.arange(11.0))
+    with pytest.raises(ValueError, match="bin edge"):
+        _obj.hold_ripple(np.ones(10), np.zeros(10))
+
+
+@pytest.mark.parametrize("order, amplitude", [(6, 0.003), (1, 0.002)])
+def test_harmonic_ripple_of_a_pure_sinusoid_of_the_angle(order, amplitude):
+    # constant speed chosen so that every harmonic period spans whole bins: 6 p w / (2 pi)
+    # = 500 Hz at 10 kHz (20 bins), the electrical frequency 83.3 Hz (120 bins);
+    # the bin means are exact, so the bin average's sinc must be undone
+    p, fs = 7, 1e4
+    w = 500 * 2 * np.pi / (6 * p)
+    n = 2400
+    th = 0.2 + w * np.arange(n + 1) / fs
+    e = p * th
+    x = 0.01 + 0.003 * _bin_mean_cos(6 * e[:-1] + 0.3, 6 * e[1:] + 0.3)
+    x = x + 0.002 * _bin_mean_cos(e[:-1] + 1.0, e[1:] + 1.0)
+    got = _obj.harmonic_ripple(x, th, 1 / fs, p, order)
+    assert got == pytest.approx(amplitude / math.sqrt(2), rel=1e-9)
+    # the same motion backwards: the same ripple
+    assert _obj.harmonic_ripple(x, -th, 1 / fs, p, order) == pytest.approx(got, rel=1e-9)
+
+
+def test_harmonic_ripple_reads_only_the_cruise():
+    # at rest for 1000 bins with a large torque swing, then cruising with a known ripple
+    p, fs = 7, 1e4
+    w = 500 * 2 * np.pi / (6 * p)
+    th = np.concatenate([np.zeros(1000), w * np.arange(1, 2401) / fs])
+    x = np.concatenate([0.05 * np.sin(np.arange(999) / 7.0), np.zeros(2400)])
+    e6 = 6 * p * th[999:]
+    x[999:] = 0.001 * _bin_mean_cos(e6[:-1], e6[1:])
+    got = _obj.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=0.5 * w)
+    assert got == pytest.approx(0.001 / math.sqrt(2), rel=1e-9)
+    # a threshold above the speed: no cruise, so no value (NaN, which the tuning penalises)
+    assert math.isnan(_obj.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=2 * w))
+
+
+def test_band_reading_of_a_step_train_is_the_band_energy_ratio():
+    # a square torque (a train of steps) at 20 Hz, sampled at bin centres: the band split
+    # at 50 Hz keeps the fundamental below and the odd harmonics above, so f2 is the
+    # square wave's THD; the reading's default is that cutoff
+    reading, f_cut = _obj.parse_reading("band")
+    assert (reading.name, f_cut) == ("band", F_CUT_DEFAULT)
+    fs, P = 20480.0, 1024
+    x = np.where(phase(P, 20) < 0.5, 1.0, -1.0)
+    E = _obj.torque_band_energies(x, x * x, fs, [0.0, f_cut, fs / 2])
+    assert math.sqrt(E[1] / E[0]) == pytest.approx(SQUARE, rel=2e-3)
+    assert torque_distortion(x, fs, f_cut) == pytest.approx(SQUARE, rel=2e-3)
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [("thd", "unknown reading 'thd'"), ("band:fast", "not a number"), ("band:0", "f_cut > 0"),
+     ("harmonic:2.5", "whole number"), ("hold:nan", "finite"), (6, "must be a string")],
+)  # fmt: skip
+def test_parse_reading_refuses_in_one_line(spec, match):
+    with pytest.raises(ValueError, match=match) as err:
+        _obj.parse_reading(spec)
+    assert "\n" not in str(err.value)
+
+
+def test_readings_table_names_parameter_and_unit():
+    assert set(_obj.READINGS) == {"band", "hold", "harmonic"}
+    assert _obj.READINGS[_obj.READING_DEFAULT].name == "band"
+    r, v = _obj.parse_reading("hold:0.002")
+    assert (r.unit, v, r.label(v)) == ("N m", 0.002, "hold:0.002")
+
+
+def test_closed_loop_default_reading_is_todays_f2_to_the_bit():
+    from bldc_course.simulate import ClosedLoop
+
+    G = np.array([[300.0, 1000.0, 0.0], [150.0, 10.0, 0.01]])
+    base = ClosedLoop("six-step", seed=3).run(G)
+    # today's f2: the checked public function on the run's own torque bins
+    tm, t2 = base.series["torque_mean"][:, 1:], base.series["torque_sq_mean"][:, 1:]
+    today = torque_distortion(tm, 1e4, F_CUT_DEFAULT, t2)
+    assert base.objectives["thd"].tobytes() == today.tobytes()
+    for kw in ({"objective": "band"}, {"objective": "band:50"}, {"f_cut": 50.0}):
+        again = ClosedLoop("six-step", seed=3, **kw).run(G)
+        assert again.objectives["thd"].tobytes() == today.tobytes(), kw
+    assert base.settings["objective"] == "band:50" and base.settings["objective_unit"] == "-"
+    # a wider band moves f2 (the reading's parameter is used)
+    wide = ClosedLoop("six-step", seed=3, objective="band:200").run(G)
+    assert np.all(wide.objectives["thd"] < today)
+
+
+def test_closed_loop_hold_and_harmonic_readings_are_their_functions():
+    from bldc_course.simulate import ClosedLoop
+
+    g = [300.0, 1000.0, 0.0]
+    hold = ClosedLoop("foc", seed=1, objective="hold:0.004").run(g)
+    s = hold.series
+    want = _obj.hold_ripple(s["torque_mean"][1:], s["theta_ref"], s["torque_sq_mean"][1:])
+    assert hold.objectives["thd"] == pytest.approx(want, rel=1e-12)
+    # the reading ran under its load: the mean torque holds it
+    assert s["torque_mean"][-1000:].mean() == pytest.approx(0.004, rel=0.05)
+    harm = ClosedLoop("six-step", seed=1, objective="harmonic").run(g)
+    s = harm.series
+    want = _obj.harmonic_ripple(s["torque_mean"][1:], s["theta_m"], 1e-4, 7, 6, w_min=90.0)
+    assert harm.objectives["thd"] == pytest.approx(want, rel=1e-12)
+    assert harm.settings["objective"] == "harmonic:6" and harm.settings["objective_unit"] == "N m"
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [({"objective": "ripple"}, "unknown reading 'ripple'; allowed are band"),
+     ({"objective": "hold", "f_cut": 100.0}, "f_cut is the band reading's parameter"),
+     ({"reference": "ramps"}, "reference = 'ramps': allowed are steps, smooth")],
+)  # fmt: skip
+def test_closed_loop_refuses_bad_reading_or_reference(kw, match):
+    from bldc_course.params import ParameterError
+    from bldc_course.simulate import ClosedLoop
+
+    with pytest.raises(ParameterError, match=match):
+        ClosedLoop("six-step", **kw)
