@@ -1,4 +1,4 @@
-"""Command line: ``python -m bldc_course simulate ...`` and ``python -m bldc_course tune ...``.
+"""Command line: ``python -m bldc_course simulate|tune|design|study ...``.
 
 Every figure is printed in SI units.  A bad flag or a non-physical value gets one line on
 stderr naming what was wrong and what is allowed, and exit code 2; never a traceback.
@@ -235,8 +235,62 @@ def _parser():
         "--defaults", default=None, metavar="PATH", help="defaults file (default: the package's)"
     )
     d.add_argument("--no-progress", action="store_true", help="no progress lines")
-    p.value_options = s.value_options | t.value_options | d.value_options
+    st = sub.add_parser(
+        "study",
+        help="a grid of tuning runs on Dask (seeds x schemes x readings x references x "
+        "motor variations x budgets), resumable, into DIR/study.csv",
+        description="Run a study: every point of the spec's grid is one NSGA-II tuning run, "
+        "on a Dask LocalCluster (or --scheduler); each finished run is written to DIR at "
+        "once, and a rerun computes only the runs not yet in DIR. --example prints a spec.",
+    )
+    st.add_argument("spec", nargs="?", metavar="SPEC", help="the spec, a JSON file")
+    st.add_argument("--out", metavar="DIR", help="study folder (new, or a study's to resume)")
+    g = st.add_mutually_exclusive_group()
+    g.add_argument(
+        "--workers", type=int, default=None,
+        help="worker processes of the local cluster, one thread each (default: CPU count)",
+    )  # fmt: skip
+    g.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler instead")
+    st.add_argument("--example", action="store_true", help="print a small spec and exit")
+    st.add_argument("--no-progress", action="store_true", help="no line per finished run")
+    p.value_options = s.value_options | t.value_options | d.value_options | st.value_options
     return p
+
+
+def _study(a) -> int:
+    """``study``: check the spec and --out, run the missing runs, report."""
+    from . import study
+
+    if a.example:
+        if a.spec or a.out:
+            raise ParameterError("--example prints a spec: give it alone")
+        print(json.dumps(study.EXAMPLE_SPEC, indent=1))
+        return 0
+    if not a.spec or not a.out:
+        raise ParameterError("study needs SPEC (a JSON file) and --out DIR (or --example)")
+    if a.workers is not None:
+        _whole("--workers", a.workers, 1, "worker processes")
+    try:
+        with open(a.spec, encoding="utf-8") as f:
+            spec = json.load(f)
+    except OSError as err:
+        raise ParameterError(f"SPEC {a.spec}: {err.strerror or err}") from None
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"SPEC {a.spec}: not JSON ({err})") from None
+    study.check_spec(spec)  # before a cluster is started
+    try:
+        info = study.run_study(spec, a.out, workers=a.workers, scheduler=a.scheduler,
+                               progress=not a.no_progress)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are in {a.out}; the same command resumes",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_INTERRUPTED
+    except OSError as err:  # e.g. a scheduler that cannot be reached
+        raise ParameterError(f"--scheduler {a.scheduler}: {err}") from None
+    print(f"{info['computed']} run(s) computed, {info['done_before']} already done, "
+          f"{len(info['failed'])} failed, of {info['total']}; {info['rows']} rows in "
+          f"{info['table']}")  # fmt: skip
+    return 1 if info["failed"] else 0
 
 
 def _simulate(a) -> dict:
@@ -524,6 +578,8 @@ def main(argv=None) -> int:
             return _design(a)
         if a.command == "tune":
             return _tune(a)
+        if a.command == "study":
+            return _study(a)
         d = _simulate(a)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -33,6 +33,7 @@ __all__ = [
     "random_trajectory",
     "smooth_trajectory",
     "drive_limits",
+    "LOOP_LIMITS",
     "scurve_durations",
     "REFERENCES",
     "reference_trajectory",
@@ -490,6 +491,11 @@ SMOOTH_ACCEL_FRACTION = 0.05
 SMOOTH_JERK_TIME = 2e-3
 
 
+#: The cascade's limits :func:`drive_limits` uses without a ``loop``: those of the default
+#: :class:`bldc_course.simulate.LoopCfg` (speed rad/s, q current A, duty -).
+LOOP_LIMITS = {"w_max": 100.0, "i_max": 1.0, "duty_max": 1.0}
+
+
 def drive_limits(motor=None, drive=None, loop=None, speed=None):
     """The speed (rad/s) and acceleration (rad/s^2) limits of the cascade's drive.
 
@@ -501,8 +507,12 @@ def drive_limits(motor=None, drive=None, loop=None, speed=None):
 
     Parameters
     ----------
-    motor, drive, loop : MotorPars, DrivePars, LoopCfg, optional
-        Defaults: the paper's motor, 12 V, the default cascade.
+    motor, drive : MotorPars, DrivePars, optional
+        Defaults: the paper's motor, 12 V.
+    loop : LoopCfg, optional
+        The cascade (its ``w_max``, ``i_max``, ``duty_max``); default
+        :data:`LOOP_LIMITS`, the defaults of :class:`bldc_course.simulate.LoopCfg` (this
+        module sits below ``simulate`` and does not import it; a test keeps the two equal).
     speed : float, optional
         Speed at which the torque is taken (rad/s), default ``loop.w_max``.
 
@@ -515,15 +525,14 @@ def drive_limits(motor=None, drive=None, loop=None, speed=None):
         ``speed``).
     """
     from .params import DrivePars, MotorPars
-    from .simulate import LoopCfg
 
     m = motor or MotorPars()
     d = drive or DrivePars()
-    lp = loop or LoopCfg()
-    w = lp.w_max if speed is None else float(speed)
-    t_foc = 1.5 * m.ke * lp.i_max
-    t_six = m.ke * (lp.duty_max * d.Vdc - 2.0 * m.ke * w) / m.R
-    return lp.w_max, (min(t_foc, t_six) - m.B * w) / m.J
+    lim = LOOP_LIMITS if loop is None else {k: getattr(loop, k) for k in LOOP_LIMITS}
+    w = lim["w_max"] if speed is None else float(speed)
+    t_foc = 1.5 * m.ke * lim["i_max"]
+    t_six = m.ke * (lim["duty_max"] * d.Vdc - 2.0 * m.ke * w) / m.R
+    return lim["w_max"], (min(t_foc, t_six) - m.B * w) / m.J
 
 
 def scurve_durations(distance, v_max, a_max, j_max):

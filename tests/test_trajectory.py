@@ -296,3 +296,12 @@ def test_smooth_trajectory_refuses_overlapping_moves():
         SmoothTrajectory(duration=1.0, times=(0.0,), targets=(0.1,), ramp=0.1)
     with pytest.raises(ValueError, match="reference = 'ramp'"):
         reference_trajectory("ramp")
+
+
+def test_loop_limits_are_the_default_cascades():
+    from bldc_course.simulate import LoopCfg
+    from bldc_course.trajectory import LOOP_LIMITS
+
+    assert LOOP_LIMITS == {k: getattr(LoopCfg(), k) for k in LOOP_LIMITS}
+    assert drive_limits(loop=LoopCfg()) == drive_limits()
+    assert drive_limits(loop=LoopCfg(w_max=60.0))[0] == 60.0
