@@ -18,7 +18,11 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
 * the first run's compilation: import and one closed loop of each scheme with an empty
   numba cache, in a fresh interpreter;
 * lecture 3's speed-PI panel: the redraw after a slider move (ms, median and 90th
-  percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it).
+  percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it);
+* a study's throughput (runs per minute) on a Dask LocalCluster of 1 and of 2 worker
+  processes, the same ``BENCH_STUDY_SEEDS`` x 2 schemes runs of ``BENCH_STUDY_BUDGET``.
+
+``--only NAME`` runs only the jobs whose function name contains NAME (``--only study``).
 
 Timing lives here and only here: no test and no notebook cell asserts on elapsed time.
 """
@@ -28,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -295,6 +300,7 @@ TARGETS = {
     "closed loop foc, batch speed-up vs 10 single calls": ">= 1.7",
     "NSGA-II six-step + FOC, pop 10, 30 gen (s)": "< 20 s",
     f"speed-PI panel redraw, six-step, p90 of {REDRAW_MOVES} moves (ms)": "< 1000 ms",
+    "study, 2 workers vs 1, speed-up": ">= 1.8",
 }
 
 
@@ -319,6 +325,50 @@ def bench_tuning(results):
     results["NSGA-II six-step + FOC, pop 10, 30 gen (s)"] = time.perf_counter() - t0
 
 
+#: The study-throughput job: seeds x both schemes, pop x gen, the default reference.
+STUDY_SEEDS = int(os.environ.get("BENCH_STUDY_SEEDS", "6"))
+STUDY_BUDGET = [int(v) for v in os.environ.get("BENCH_STUDY_BUDGET", "10,5").split(",")]
+
+
+def _warm_worker():
+    """On a worker: import the package and load the compiled kernel (one short run)."""
+    from bldc_course.simulate import simulate
+
+    simulate("foc", duration=0.05)
+
+
+def bench_study(results):
+    """Study throughput (runs per minute) on a LocalCluster of 1 and of 2 worker processes
+    (one thread each), the same spec; the cluster is started and its workers have loaded
+    the compiled kernel before the clock starts, so the figure is the study's own."""
+    import tempfile
+
+    from distributed import Client, LocalCluster
+
+    from bldc_course.study import run_study
+
+    spec = {"name": "bench", "seeds": list(range(STUDY_SEEDS)), "schemes": ["six-step", "foc"],
+            "readings": ["band"], "references": ["steps"], "budgets": [STUDY_BUDGET]}  # fmt: skip
+    n_runs = 2 * STUDY_SEEDS
+    rate = {}
+    for n in (1, 2):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})  # fmt: skip
+        client = Client(cluster)
+        try:
+            client.run(_warm_worker)
+            with tempfile.TemporaryDirectory() as out:
+                t0 = time.perf_counter()
+                run_study(spec, out, client=client, progress=False)
+                rate[n] = 60.0 * n_runs / (time.perf_counter() - t0)
+        finally:
+            client.close()
+            cluster.close()
+        results[f"study, {n} worker{'s' if n > 1 else ''}, {n_runs} runs of "
+                f"{STUDY_BUDGET[0]} x {STUDY_BUDGET[1]} (runs / min)"] = rate[n]  # fmt: skip
+    results["study, 2 workers vs 1, speed-up"] = rate[2] / rate[1]
+
+
 def write_readme(results, path="README.md"):
     """Replace the table between the bench markers of the README with these figures."""
     rows = ["| job | figure | target |", "|---|---|---|"]
@@ -337,16 +387,15 @@ def write_readme(results, path="README.md"):
 
 def main():
     results = {}
-    bench_open_loop(results)
-    bench_kernel_only(results)
-    bench_reference_tools(results)
-    bench_startup(results)
-    bench_closed_loop(results)
-    bench_single_call(results)
-    bench_tuning(results)
-    bench_widget_redraw(results)
-    bench_compile(results)
-    ref = results["six-step average, 1 cand, 1 core"]
+    jobs = [bench_open_loop, bench_kernel_only, bench_reference_tools, bench_startup,
+            bench_closed_loop, bench_single_call, bench_tuning, bench_widget_redraw,
+            bench_compile, bench_study]  # fmt: skip
+    if "--only" in sys.argv:  # --only NAME: the jobs whose function name contains NAME
+        name = sys.argv[sys.argv.index("--only") + 1]
+        jobs = [j for j in jobs if name in j.__name__]
+    for job in jobs:
+        job(results)
+    ref = results.get("six-step average, 1 cand, 1 core", math.nan)
     print(f"{'job':62s} {'ms per simulated s':>20s}")
     for k, v in results.items():
         if isinstance(v, dict):
@@ -355,7 +404,7 @@ def main():
             print(f"{k:62s} {v:20.3g}")
         else:
             print(f"{k:62s} {v:20.3g}   ({v / ref:6.1f} x our average model)")
-    if "--readme" in sys.argv:
+    if "--readme" in sys.argv and "--only" not in sys.argv:  # a part would replace the whole
         write_readme(results)
     for arg in sys.argv[1:]:
         if arg.endswith(".json"):
