@@ -211,6 +211,11 @@ def check_spec(spec):
 def grid(spec):
     """The spec's points, in a fixed order (seeds outermost, budgets innermost).
 
+    Parameters
+    ----------
+    spec : dict
+        The grid (:func:`check_spec`).
+
     Returns
     -------
     list of dict
@@ -232,7 +237,13 @@ def grid(spec):
 
 
 def point_key(point):
-    """Hash (16 hex digits) of a spec point: what identifies a run in the table."""
+    """Hash (16 hex digits) of a spec point: what identifies a run in the table.
+
+    Parameters
+    ----------
+    point : dict
+        A point of :func:`grid` (its canonical JSON, keys sorted, is hashed).
+    """
     text = json.dumps(point, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -367,6 +378,9 @@ def _save_front(run, folder, key):
     tmp = Path(tempfile.mkdtemp(dir=folder / "fronts", prefix=f".{key}."))
     try:
         save_run(run, tmp, overwrite=True)
+        for f in tmp.iterdir():  # on disk before the row file says the run is done
+            with open(f, "rb") as fh:
+                os.fsync(fh.fileno())
         if dest.exists():
             shutil.rmtree(dest)
         os.replace(tmp, dest)

@@ -212,3 +212,13 @@ def test_cli_tune_takes_objective_and_reference(tmp_path):
     assert "N m" in text
     r = _cli("tune", "--objective", "band:-3", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "f_cut = -3.0 Hz: allowed is f_cut > 0" in r.stderr
+
+
+def test_a_variation_scales_the_simulated_motor_only():
+    base = {**TINY, "seeds": [0], "schemes": ["foc"], "variations": [{}, {"J": 1.2}]}
+    nominal, heavy = (study.run_point(p) for p in study.grid(base))
+    assert heavy["rows"][0]["variation"] == "J*1.2" and nominal["rows"][0]["variation"] == "nominal"
+    desc = heavy["run"].settings["evaluator"]
+    assert "J=5.76e-07" in desc and "speed_gains=" in desc  # the nominal design, given
+    assert heavy["run"].bounds[1].tolist() == nominal["run"].bounds[1].tolist()
+    assert heavy["rows"][0]["f1"] != nominal["rows"][0]["f1"]
