@@ -964,7 +964,9 @@ def hold_ripple(torque, reference, torque_sq=None):
 
     the AC RMS of the continuous torque in the holds, each hold's own mean (the torque
     that balances the load there) removed; the second term is the ripple inside the bins
-    (PWM), omitted without ``torque_sq``.
+    (PWM), omitted without ``torque_sq``. A step reference holds from each step on, the
+    move included: its first half (50 ms of the default 0.1 s) leaves the move and the
+    settling out, and a loop still moving in the second half counts that as ripple.
 
     Reason. The gimbal's case: a camera held still against a load (an imbalance, gravity).
     What shakes the picture is the torque ripple while holding, not the torque that moves
