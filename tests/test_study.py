@@ -222,3 +222,20 @@ def test_a_variation_scales_the_simulated_motor_only():
     assert "J=5.76e-07" in desc and "speed_gains=" in desc  # the nominal design, given
     assert heavy["run"].bounds[1].tolist() == nominal["run"].bounds[1].tolist()
     assert heavy["rows"][0]["f1"] != nominal["rows"][0]["f1"]
+
+
+def test_cli_study_on_a_running_scheduler(tmp_path):
+    cluster, client = _cluster(1)
+    try:
+        spec = tmp_path / "spec.json"
+        spec.write_text(json.dumps({**TINY, "seeds": [3], "schemes": ["six-step"]}))
+        r = _cli("study", str(spec), "--out", str(tmp_path / "out"), "--scheduler",
+                 cluster.scheduler_address, "--no-progress")  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert "1 run(s) computed" in r.stdout and "[1/1]" not in r.stderr
+        # this scheduler ran it (the CLI started no cluster of its own)
+        assert any(p.startswith("bldc-run") for p in cluster.scheduler.task_prefixes)
+    finally:
+        client.close()
+        cluster.close()
+    assert len(study.read_table(tmp_path / "out")) >= 1
