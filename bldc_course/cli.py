@@ -1,4 +1,4 @@
-"""Command line: ``python -m bldc_course simulate ...`` and ``python -m bldc_course tune ...``.
+"""Command line: ``python -m bldc_course simulate|tune|design|study ...``.
 
 Every figure is printed in SI units.  A bad flag or a non-physical value gets one line on
 stderr naming what was wrong and what is allowed, and exit code 2; never a traceback.
@@ -100,6 +100,39 @@ def _finite_or_none(x):
     return x if math.isfinite(x) else None
 
 
+def _reading_options(parser):
+    """``--objective READING`` and ``--reference KIND`` (closed loop and tune)."""
+    from .objectives import READINGS
+    from .trajectory import REFERENCES
+
+    names = ", ".join(f"{r.name}[:{r.param} ({r.param_unit}), default {r.default:g}]"
+                      for r in READINGS.values())  # fmt: skip
+    parser.add_argument(
+        "--objective",
+        metavar="READING",
+        default=None,
+        help=f"reading of the torque objective f2: {names} (default: band:50)",
+    )
+    parser.add_argument(
+        "--reference",
+        choices=list(REFERENCES),
+        default="steps",
+        help="kind of trajectory: the paper's steps, or a smooth one the drive can follow "
+        "(default: %(default)s)",
+    )
+
+
+def _reading_kwargs(a):
+    """The ClosedLoop keywords of ``--objective``/``--reference`` (none for the defaults, so
+    a default run is described as before)."""
+    kw = {}
+    if a.objective is not None:
+        kw["objective"] = a.objective
+    if a.reference != "steps":
+        kw["reference"] = a.reference
+    return kw
+
+
 def _parser():
     p = _OneLineParser(prog="python -m bldc_course", description=_DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
@@ -156,6 +189,7 @@ def _parser():
         default=None,
         help=f"DC-link voltage (V) (default: {DrivePars().Vdc:g})",
     )
+    _reading_options(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser(
         "tune",
@@ -189,6 +223,7 @@ def _parser():
         default="switching",
         help="inverter model (default: %(default)s)",
     )
+    _reading_options(t)
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     d = sub.add_parser(
         "design",
@@ -200,8 +235,62 @@ def _parser():
         "--defaults", default=None, metavar="PATH", help="defaults file (default: the package's)"
     )
     d.add_argument("--no-progress", action="store_true", help="no progress lines")
-    p.value_options = s.value_options | t.value_options | d.value_options
+    st = sub.add_parser(
+        "study",
+        help="a grid of tuning runs on Dask (seeds x schemes x readings x references x "
+        "motor variations x budgets), resumable, into DIR/study.csv",
+        description="Run a study: every point of the spec's grid is one NSGA-II tuning run, "
+        "on a Dask LocalCluster (or --scheduler); each finished run is written to DIR at "
+        "once, and a rerun computes only the runs not yet in DIR. --example prints a spec.",
+    )
+    st.add_argument("spec", nargs="?", metavar="SPEC", help="the spec, a JSON file")
+    st.add_argument("--out", metavar="DIR", help="study folder (new, or a study's to resume)")
+    g = st.add_mutually_exclusive_group()
+    g.add_argument(
+        "--workers", type=int, default=None,
+        help="worker processes of the local cluster, one thread each (default: CPU count)",
+    )  # fmt: skip
+    g.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler instead")
+    st.add_argument("--example", action="store_true", help="print a small spec and exit")
+    st.add_argument("--no-progress", action="store_true", help="no line per finished run")
+    p.value_options = s.value_options | t.value_options | d.value_options | st.value_options
     return p
+
+
+def _study(a) -> int:
+    """``study``: check the spec and --out, run the missing runs, report."""
+    from . import study
+
+    if a.example:
+        if a.spec or a.out:
+            raise ParameterError("--example prints a spec: give it alone")
+        print(json.dumps(study.EXAMPLE_SPEC, indent=1))
+        return 0
+    if not a.spec or not a.out:
+        raise ParameterError("study needs SPEC (a JSON file) and --out DIR (or --example)")
+    if a.workers is not None:
+        _whole("--workers", a.workers, 1, "worker processes")
+    try:
+        with open(a.spec, encoding="utf-8") as f:
+            spec = json.load(f)
+    except OSError as err:
+        raise ParameterError(f"SPEC {a.spec}: {err.strerror or err}") from None
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"SPEC {a.spec}: not JSON ({err})") from None
+    study.check_spec(spec)  # before a cluster is started
+    try:
+        info = study.run_study(spec, a.out, workers=a.workers, scheduler=a.scheduler,
+                               progress=not a.no_progress)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are in {a.out}; the same command resumes",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_INTERRUPTED
+    except OSError as err:  # e.g. a scheduler that cannot be reached
+        raise ParameterError(f"--scheduler {a.scheduler}: {err}") from None
+    print(f"{info['computed']} run(s) computed, {info['done_before']} already done, "
+          f"{len(info['failed'])} failed, of {info['total']}; {info['rows']} rows in "
+          f"{info['table']}")  # fmt: skip
+    return 1 if info["failed"] else 0
 
 
 def _simulate(a) -> dict:
@@ -210,9 +299,10 @@ def _simulate(a) -> dict:
     drive = DrivePars() if a.vdc is None else DrivePars(Vdc=a.vdc)
     open_loop = a.duty is not None or a.vd is not None or a.vq is not None
     if open_loop:
-        if a.position_gains or a.speed_gains:
+        if a.position_gains or a.speed_gains or _reading_kwargs(a):
             raise ParameterError(
-                "--position-gains/--speed-gains are for closed loop; drop --duty/--vd/--vq"
+                "--position-gains/--speed-gains/--objective/--reference are for closed loop; "
+                "drop --duty/--vd/--vq"
             )
         if a.scheme == "six-step":
             if a.vd is not None or a.vq is not None:
@@ -250,11 +340,15 @@ def _simulate(a) -> dict:
         drive=drive,
         cfg=SimCfg(fidelity=a.inverter),
         load_torque=a.load_torque,
+        **_reading_kwargs(a),
     )
     out = _summary(res)
     obj = res.objectives
     out["iae"] = _finite_or_none(obj["iae"])
     out["thd"] = _finite_or_none(obj["thd"])
+    if _reading_kwargs(a):
+        out["objective"] = res.settings["objective"]
+        out["objective_unit"] = res.settings["objective_unit"]
     out["final_error"] = _finite_or_none(obj["final_error"])
     out["failed"] = bool(obj["failed"])
     return out
@@ -306,12 +400,15 @@ def _print_human(d):
         elif k == "reason":
             if v is not None:
                 print(f"{k:<17s}{v}")
+        elif k == "objective_unit":
+            continue
         else:
-            shown = v if isinstance(v, bool) or v is None else f"{v:.6g}"
+            shown = v if isinstance(v, (bool, str)) or v is None else f"{v:.6g}"
             note = _NOTES.get(k, "")
             if k == "torque_ripple" and v is None and d.get("torque_mean") is not None:
                 note = "(|torque_mean| below a tenth of the torque's RMS: see torque_ac_rms)"
-            print(f"{k:<17s}{shown} {_UNITS.get(k, '')}  {note}".rstrip())
+            unit = d.get("objective_unit", "-") if k == "thd" else _UNITS.get(k, "")
+            print(f"{k:<17s}{shown} {unit}  {note}".rstrip())
 
 
 def _tune(a) -> int:
@@ -353,7 +450,7 @@ def _tune(a) -> int:
     from .defaults import default_position_bounds
     from .tuning import check_population_memory
 
-    ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter))
+    ev = make_evaluator(a.scheme, cfg=SimCfg(fidelity=a.inverter), **_reading_kwargs(a))
     try:
         check_population_memory(a.pop, ev)  # before --out is made
     except ParameterError as err:
@@ -481,6 +578,8 @@ def main(argv=None) -> int:
             return _design(a)
         if a.command == "tune":
             return _tune(a)
+        if a.command == "study":
+            return _study(a)
         d = _simulate(a)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
