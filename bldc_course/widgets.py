@@ -7,17 +7,87 @@ notebook test calls it directly (no front end needed), so every panel runs headl
 ``continuous_update=False`` (kf_book's habit): a redraw simulates the motor and draws a
 figure, which costs more than a frame. Figures come from :mod:`bldc_course.plots`.
 
+A panel builds its figure once and, on a slider move, puts the new data into the figure's
+lines and redraws only that figure (laid out on the first draw, then kept), sent to the
+page as a PNG in an ``ipywidgets.Image``: a tenth of a second where displaying a new
+figure each time (a second layout pass and a tight bounding box) took several.
+
 Physics modules never import this one; it imports ipywidgets and (through plots)
 matplotlib.
 """
 
 from __future__ import annotations
 
+import io
+
 import ipywidgets as widgets
 import numpy as np
-from IPython.display import clear_output, display
+from IPython.display import display
 
 __all__: list[str] = []
+
+#: Resolution (dots per inch) of the panels' figures in the page.
+DPI = 80
+
+
+class _FigureImage:
+    """A figure shown in an ``ipywidgets.Image`` and redrawn in place.
+
+    :meth:`show` takes a new figure: drawn once with its own (constrained) layout, which
+    is then kept, so that a redraw after new line data (:meth:`refresh`) is one Agg draw
+    and a fast PNG encoding, with no layout pass. ``output`` is an ``ipywidgets.Output``
+    that holds the image (so a panel's ``output`` still shows its figure).
+    """
+
+    def __init__(self):
+        self.image = widgets.Image(format="png", layout=widgets.Layout(max_width="100%"))
+        self.output = widgets.Output()
+        self.output.outputs = (
+            {
+                "output_type": "display_data",
+                "metadata": {},
+                "data": {
+                    "text/plain": "figure",
+                    "application/vnd.jupyter.widget-view+json": {
+                        "version_major": 2,
+                        "version_minor": 0,
+                        "model_id": self.image.model_id,
+                    },
+                },
+            },
+        )
+        self.figure = None
+
+    def show(self, fig):
+        """Lay out and draw a new figure, then show it."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        fig.set_dpi(DPI)
+        fig.patch.set_facecolor("white")  # an RGBA PNG on any page background
+        FigureCanvasAgg(fig)  # (sets fig.canvas)
+        fig.canvas.draw()  # the layout engine places the axes once ...
+        fig.set_layout_engine("none")  # ... and they stay there
+        self.figure = fig
+        self.refresh(draw=False)
+
+    def refresh(self, draw=True):
+        """Redraw the figure (after its artists changed) and send the PNG to the page."""
+        from PIL import Image
+
+        if draw:
+            self.figure.canvas.draw()
+        buf = io.BytesIO()
+        Image.fromarray(np.asarray(self.figure.canvas.buffer_rgba())).save(
+            buf, format="png", compress_level=1
+        )
+        self.image.value = buf.getvalue()
+
+
+def _rescale(*axes):
+    """Limits of ``axes`` refitted to their (changed) line data."""
+    for ax in axes:
+        ax.relim()
+        ax.autoscale_view()
 
 
 # --------------------------------------------------------------------------------------
@@ -60,81 +130,139 @@ class PositionPIDPanel:
     solution : ipywidgets.Dropdown
         Loads a solution of the front into the sliders.
     output : ipywidgets.Output
-        Where the figure is drawn.
+        Where the figure is drawn (it holds :attr:`image`).
+    image : ipywidgets.Image
+        The figure as a PNG, redrawn in place by :meth:`update`.
     result : Result or None
         The last simulation.
     figure : matplotlib.figure.Figure or None
-        The last figure (:func:`bldc_course.plots.candidate_view`).
+        The figure (:func:`bldc_course.plots.candidate_view`), built on the first draw;
+        each :meth:`update` puts the new run into its lines.
     widget : ipywidgets.VBox
         The whole panel.
     """
 
     def __init__(self, scheme="six-step", run=None, *, gains=None, bounds=None, **simulate_kwargs):
-        from .defaults import default_gains, default_position_bounds
         from .simulate import SCHEMES
 
         if scheme not in SCHEMES:
             raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
-        self.scheme = scheme
-        self.run = run
-        self.simulate_kwargs = dict(simulate_kwargs)
-        self._closed_loop = None  # the ClosedLoop of these settings, made by update()
-        if run is not None:
-            X, F = (run.X, run.F) if hasattr(run, "X") else run
-            self._X = np.asarray(X, dtype=float).reshape(-1, 3)
-            self._F = np.asarray(F, dtype=float).reshape(-1, 2)
-        else:
-            self._X, self._F = np.zeros((0, 3)), np.zeros((0, 2))
-        if bounds is None:
-            if run is not None and getattr(run, "bounds", None) is not None:
-                bounds = run.bounds
-            else:
-                bounds = default_position_bounds(
-                    scheme, self.simulate_kwargs.get("motor"), self.simulate_kwargs.get("drive")
-                )
-        xl, xu = bounds.as_arrays() if hasattr(bounds, "as_arrays") else bounds
-        xl, xu = np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
-        if xl.shape != (3,) or xu.shape != (3,) or not np.all(xl < xu):
-            raise ValueError(f"bounds = {bounds!r}: need (xl, xu) with 3 values each, xl < xu")
-        if gains is None:
-            gains = self._X[0] if len(self._X) else default_gains(scheme)["position"]
-        g = np.asarray(gains, dtype=float).reshape(-1)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ValueError(f"gains = {gains!r}: must be 3 finite numbers [kp, ki, kd]")
-        units = ("1/s", "1/s^2", "-")
         self.sliders = {}
-        for j, name in enumerate(("kp", "ki", "kd")):
-            lo, hi = float(xl[j]), float(xu[j])
-            hi = max(hi, float(g[j]))  # a given gain beyond the box widens the slider
+        units = ("1/s", "1/s^2", "-")
+        for name, unit in zip(("kp", "ki", "kd"), units, strict=True):
             self.sliders[name] = widgets.FloatSlider(
-                value=float(np.clip(g[j], lo, hi)),
-                min=lo,
-                max=hi,
-                step=(hi - lo) / 1000.0,
-                description=f"{name} ({units[j]})",
+                description=f"{name} ({unit})",
                 readout_format=".4g",
                 continuous_update=False,
                 style={"description_width": "initial"},
                 layout=widgets.Layout(width="32%"),
             )
-        options = [("custom", -1)] + [
-            (f"solution {i + 1}: f1 = {f[0]:.5g} rad s, f2 = {f[1]:.4g}", i)
-            for i, f in enumerate(self._F)
-        ]
         self.solution = widgets.Dropdown(
-            options=options, value=-1, description="load", layout=widgets.Layout(width="60%")
-        )
+            options=[("custom", -1)], value=-1, description="load",
+            layout=widgets.Layout(width="60%"),
+        )  # fmt: skip
         self.status = widgets.HTML()
-        self.output = widgets.Output()
+        self._view = _FigureImage()
+        self.output = self._view.output
+        self.image = self._view.image
         self.result = None
         self.figure = None
         self._busy = False
+        self.configure(scheme, run, gains=gains, bounds=bounds, update=False, **simulate_kwargs)
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
         self.solution.observe(self._on_solution, names="value")
         self.widget = widgets.VBox(
             [self.solution, widgets.HBox(list(self.sliders.values())), self.status, self.output]
         )
+
+    def configure(self, scheme, run=None, *, gains=None, bounds=None, update=True,
+                  **simulate_kwargs):  # fmt: skip
+        """Change the setting: scheme, front and simulation settings (a dashboard's menus).
+
+        The arguments are those of :class:`PositionPIDPanel`; ``gains`` default to the
+        sliders' values (the front's first solution, or the default gains, when the panel
+        is new). The sliders take the new ranges, the menu the new front.
+
+        Parameters
+        ----------
+        scheme : str
+            ``"six-step"`` or ``"foc"``.
+        run : TuningRun or tuple, optional
+            The front (see :class:`PositionPIDPanel`).
+        gains : array_like, optional
+            ``[kp (1/s), ki (1/s^2), kd (-)]``.
+        bounds : PositionBounds or tuple, optional
+            Slider ranges ``(xl, xu)``.
+        update : bool
+            Simulate and redraw afterwards.
+        **simulate_kwargs
+            As for :class:`PositionPIDPanel`.
+
+        Returns
+        -------
+        numpy.ndarray
+            The gains the sliders now hold.
+        """
+        from .defaults import default_gains, default_position_bounds
+        from .simulate import SCHEMES
+
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+        if run is not None:
+            X, F = (run.X, run.F) if hasattr(run, "X") else run
+            X = np.asarray(X, dtype=float).reshape(-1, 3)
+            F = np.asarray(F, dtype=float).reshape(-1, 2)
+        else:
+            X, F = np.zeros((0, 3)), np.zeros((0, 2))
+        if bounds is None:
+            if run is not None and getattr(run, "bounds", None) is not None:
+                bounds = run.bounds
+            else:
+                bounds = default_position_bounds(
+                    scheme, simulate_kwargs.get("motor"), simulate_kwargs.get("drive")
+                )
+        xl, xu = bounds.as_arrays() if hasattr(bounds, "as_arrays") else bounds
+        xl, xu = np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
+        if xl.shape != (3,) or xu.shape != (3,) or not np.all(xl < xu):
+            raise ValueError(f"bounds = {bounds!r}: need (xl, xu) with 3 values each, xl < xu")
+        if gains is None:
+            if self.result is not None:  # a configured panel keeps its gains
+                gains = self.gains
+            else:
+                gains = X[0] if len(X) else default_gains(scheme)["position"]
+        g = np.asarray(gains, dtype=float).reshape(-1)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ValueError(f"gains = {gains!r}: must be 3 finite numbers [kp, ki, kd]")
+        self.scheme = scheme
+        self.run = run
+        self.simulate_kwargs = dict(simulate_kwargs)
+        self._closed_loop = None  # the ClosedLoop of these settings, made by update()
+        self._X, self._F = X, F
+        self._busy = True
+        try:
+            for j, s in enumerate(self.sliders.values()):
+                lo, hi = float(xl[j]), max(float(xu[j]), float(g[j]))  # a given gain beyond
+                # the box widens the slider
+                if lo > s.max:  # (the order keeps min <= max at every step)
+                    s.max, s.min = hi, lo
+                else:
+                    s.min, s.max = lo, hi
+                s.step = (hi - lo) / 1000.0
+                s.value = float(np.clip(g[j], lo, hi))
+            options = [("custom", -1)] + [
+                (f"solution {i + 1}: f1 = {f[0]:.5g} rad s, f2 = {f[1]:.4g}", i)
+                for i, f in enumerate(F)
+            ]
+            self.solution.value = -1
+            self.solution.options = options
+            self.solution.value = -1
+        finally:
+            self._busy = False
+        self.figure = None  # another setting: a new figure on the next draw
+        if update:
+            self.update()
+        return self.gains
 
     # --- callbacks ----------------------------------------------------------------------
     @property
@@ -189,7 +317,6 @@ class PositionPIDPanel:
             The candidate's objectives: ``iae`` (rad s), ``thd`` (-), ``final_error``
             (rad), ``failed`` (bool).
         """
-        from . import plots
         from .simulate import ClosedLoop
 
         if self._closed_loop is None:  # the panel's setting, prepared on the first draw
@@ -221,13 +348,47 @@ class PositionPIDPanel:
                 f"final error {obj['final_error']:.2e} rad; {dom}"
             )
         )
-        self.figure = plots.candidate_view(
-            self.result, self.run if len(self._F) else None, title=self.scheme
-        )
-        with self.output:
-            clear_output(wait=True)
-            display(self.figure)
+        self._draw(obj)
         return obj
+
+    def _draw(self, obj):
+        """The figure: built on the first draw, then its lines take the new data."""
+        from . import plots
+        from .plots.fronts import _limits
+
+        star = None
+        if self.figure is not None and len(self._F):
+            star = [ln for ln in self.figure.axes[2].lines if ln.get_label() == "this candidate"]
+        if self.figure is None or (len(self._F) and not star and not obj["failed"]):
+            self.figure = plots.candidate_view(
+                self.result, self.run if len(self._F) else None, title=self.scheme
+            )
+            self._view.show(self.figure)
+            return
+        r, fig = self.result, self.figure
+        axp, axt = fig.axes[0], fig.axes[1]
+        t = 1e3 * np.asarray(r.t)
+        for ln in axp.lines:
+            name = {"reference": "theta_ref", "position": "theta_m"}.get(ln.get_label())
+            if name:
+                ln.set_data(t, np.asarray(getattr(r, name)))
+        axt.lines[0].set_data(t, 1e3 * np.asarray(r.torque_mean))
+        # the title candidate_view writes
+        state = (
+            "FAILED (penalised)"
+            if obj["failed"]
+            else f"f1 = {obj['iae']:.5g} rad s, f2 = {obj['thd']:.4g}"
+        )
+        axp.set_title(f"{self.scheme}: {state}", fontsize="medium")
+        _rescale(axp, axt)
+        if len(self._F):
+            pts = [self._F]
+            star[0].set_visible(not obj["failed"])
+            if not obj["failed"]:
+                star[0].set_data([obj["iae"]], [obj["thd"]])
+                pts.append(np.array([[obj["iae"], obj["thd"]]]))
+            _limits(fig.axes[2], np.vstack(pts))
+        self._view.refresh()
 
     def _ipython_display_(self):
         display(self.widget)
@@ -300,7 +461,9 @@ class SpeedPIPanel:
     status : ipywidgets.HTML
         Margins, objective and timing of the last update.
     output : ipywidgets.Output
-        Where the figure is drawn.
+        Where the figure is drawn (it holds :attr:`image`).
+    image : ipywidgets.Image
+        The figure as a PNG, redrawn in place by :meth:`update`.
     result : Result or None
         The last simulation.
     summary : dict
@@ -309,7 +472,9 @@ class SpeedPIPanel:
         Seconds spent in the last update: ``simulate_s``, ``linear_s``, ``plot_s``,
         ``total_s``.
     figure : matplotlib.figure.Figure or None
-        The last figure (:func:`bldc_course.plots.speed_loop_runs`).
+        The figure (:func:`bldc_course.plots.speed_loop_runs`), built on the first draw
+        (again when the linear prediction appears or goes); an update puts the new run
+        into its lines.
     widget : ipywidgets.VBox
         The whole panel.
     """
@@ -366,7 +531,9 @@ class SpeedPIPanel:
             layout=widgets.Layout(width="40%"),
         )
         self.status = widgets.HTML()
-        self.output = widgets.Output()
+        self._view = _FigureImage()
+        self.output = self._view.output
+        self.image = self._view.image
         self.result = None
         self.figure = None
         self.summary = {}
@@ -439,7 +606,6 @@ class SpeedPIPanel:
         """
         import time
 
-        from . import plots
         from .stage1 import evaluate_speed_pi
 
         t0 = time.perf_counter()
@@ -454,15 +620,7 @@ class SpeedPIPanel:
         if stable:
             linear = {"linear model": self.model.response(kp, ki, self.scenario)}
         t2 = time.perf_counter()
-        self.figure = plots.speed_loop_runs(
-            self.result,
-            [f"switching model, kp = {kp:.3g}, ki = {ki:.3g}"],
-            linear=linear,
-            title=f"{self.scheme}: speed loop on the stage-1 scenario",
-        )
-        with self.output:
-            clear_output(wait=True)
-            display(self.figure)
+        self._draw(f"switching model, kp = {kp:.3g}, ki = {ki:.3g}", linear)
         t3 = time.perf_counter()
         self.timing = {"simulate_s": t1 - t0, "linear_s": t2 - t1, "plot_s": t3 - t2,
                        "total_s": t3 - t0}  # fmt: skip
@@ -494,6 +652,35 @@ class SpeedPIPanel:
             f"{1e3 * self.timing['simulate_s']:.0f} ms)"
         )
         return dict(self.summary)
+
+    def _draw(self, label, linear):
+        """The figure: built anew when the linear curve comes or goes, else new line data."""
+        from . import plots
+
+        fig = self.figure
+        lin = None
+        if fig is not None:
+            lin = [ln for ln in fig.axes[0].lines if ln.get_label() == "linear model"]
+        if fig is None or bool(lin) != (linear is not None):
+            self.figure = plots.speed_loop_runs(
+                self.result, [label], linear=linear,
+                title=f"{self.scheme}: speed loop on the stage-1 scenario",
+            )  # fmt: skip
+            self._view.show(self.figure)
+            return
+        r = self.result
+        aw, au, at = fig.axes[0], fig.axes[1], fig.axes[2]
+        t = 1e3 * np.asarray(r.t)
+        aw.lines[0].set_data(t, np.asarray(r.omega))
+        aw.lines[0].set_label(label)
+        aw.get_legend().get_texts()[0].set_text(label)
+        au.lines[0].set_data(t, np.asarray(r.command if self.scheme == "six-step" else r.iq_ref))
+        at.lines[0].set_data(t, 1e3 * np.asarray(r.torque_mean))
+        if linear is not None:
+            tl, wl = linear["linear model"]
+            lin[0].set_data(1e3 * np.asarray(tl, dtype=float), np.asarray(wl, dtype=float))
+        _rescale(aw, au, at)
+        self._view.refresh()
 
     def _ipython_display_(self):
         display(self.widget)

@@ -76,3 +76,20 @@ def test_speed_pi_panel_foc_and_bad_arguments():
         widgets.SpeedPIPanel("six-step", gains=[0.0, 1.0])
     with pytest.raises(ValueError):
         widgets.SpeedPIPanel("six-step", span=1.0)
+
+
+def test_speed_pi_panel_redraws_its_figure_in_place(model):
+    panel = widgets.speed_pi_panel("six-step", scenario=SHORT, model=model)
+    fig, png = panel.figure, panel.image.value
+    w0 = fig.axes[0].lines[0].get_ydata().copy()
+    panel.set_gains([1.5 * model.design.kp, model.design.ki])
+    assert panel.figure is fig and panel.image.value != png
+    w1 = fig.axes[0].lines[0].get_ydata()
+    assert not np.array_equal(w0, w1)
+    np.testing.assert_array_equal(w1, panel.result.omega)
+    assert (
+        "kp = " + f"{1.5 * model.design.kp:.3g}"
+        in fig.axes[0].get_legend().get_texts()[0].get_text()
+    )
+    lin = [ln for ln in fig.axes[0].lines if ln.get_label() == "linear model"]
+    assert len(lin) == 1  # stable: one linear prediction, moved with the gains

@@ -119,3 +119,47 @@ def test_physics_does_not_import_widgets():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def _line(fig, ax, label):
+    return next(ln for ln in fig.axes[ax].lines if ln.get_label() == label)
+
+
+def test_a_gain_change_redraws_the_same_figure_with_the_new_data(panel, front):
+    fig, png = panel.figure, panel.image.value
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    before = _line(fig, 0, "position").get_ydata().copy()
+    star = _line(fig, 2, "this candidate").get_xydata().copy()
+    panel.set_gains([700.0, 700.0**2 / 8, 0.1])
+    assert panel.figure is fig  # the lines take the data, no new figure
+    after = _line(fig, 0, "position").get_ydata()
+    assert not np.array_equal(before, after)
+    np.testing.assert_array_equal(after, panel.result.theta_m)
+    np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), 1e3 * panel.result.torque_mean)
+    f1, f2 = panel.result.objectives["iae"], panel.result.objectives["thd"]
+    np.testing.assert_array_equal(_line(fig, 2, "this candidate").get_xydata(), [[f1, f2]])
+    assert not np.array_equal(star, [[f1, f2]])
+    assert f"f1 = {f1:.5g} rad s" in fig.axes[0].get_title()
+    lo, hi = fig.axes[0].get_ylim()  # the limits follow the new data
+    assert lo <= after.min() and after.max() <= hi
+    assert panel.image.value != png
+
+
+def test_a_failed_candidate_hides_the_star_and_a_good_one_shows_it_again(panel):
+    panel.set_gains([0.0, 0.0, 0.0])
+    assert not _line(panel.figure, 2, "this candidate").get_visible()
+    assert "FAILED" in panel.figure.axes[0].get_title()
+    panel.solution.value = 0
+    assert _line(panel.figure, 2, "this candidate").get_visible()
+
+
+def test_configure_changes_scheme_front_and_ranges(panel, front):
+    X, F = front
+    g = panel.configure("foc", None, trajectory=TRAJ)
+    assert panel.scheme == "foc" and panel.solution.options == (("custom", -1),)
+    xl, xu = default_position_bounds("foc").as_arrays()
+    for j, name in enumerate(("kp", "ki", "kd")):
+        s = panel.sliders[name]
+        assert s.min == pytest.approx(xl[j]) and s.max == pytest.approx(max(xu[j], X[0, j]))
+    np.testing.assert_allclose(g, np.clip(X[0], xl, np.maximum(xu, X[0])))  # gains kept
+    assert len(panel.figure.axes) == 2 and panel.result.settings["scheme"] == "foc"
