@@ -7,13 +7,18 @@ STAMP  := $(VENV)/.installed
 # JupyterLab refuses to start as root unless told.
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all lab course test lint bench notebooks clean help
+# The dashboard's address (make app APP_PORT=...).
+APP_PORT ?= 8866
+APP_NB   := build/app/dashboard.ipynb
+
+.PHONY: all lab course app test lint browser bench notebooks clean help
 all: help
 
 help:
 	@echo "make lab     open JupyterLab on notebooks/"
 	@echo "make course  run every notebook headless, write HTML under build/"
-	@echo "make test    lint (ruff) and the whole test suite, notebooks included"
+	@echo "make app     serve the tuning dashboard (Voila) on http://localhost:$(APP_PORT)/"
+	@echo "make test    lint (ruff) and the whole test suite, notebooks and browser included"
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
 
 $(STAMP): environment.txt pyproject.toml
@@ -33,11 +38,43 @@ lab: notebooks
 course: $(STAMP)
 	$(PY) -m bldc_course._notebooks --html build
 
-lint: $(STAMP)
-	$(VENV)/bin/ruff check bldc_course tests benchmarks notebooks
-	$(VENV)/bin/ruff format --check bldc_course tests benchmarks
+# The dashboard: app/dashboard.py converted to a notebook under build/ and served by Voila
+# on localhost (Ctrl-C stops it); it draws the fronts the lectures saved in notebooks/results.
+app: $(STAMP)
+	@mkdir -p build/app
+	@$(VENV)/bin/jupytext --quiet --to ipynb --output $(APP_NB) app/dashboard.py
+	@echo "Starting the dashboard at http://localhost:$(APP_PORT)/ (Ctrl-C stops it) ..."
+	@BLDC_COURSE_RESULTS="$(CURDIR)/notebooks/results" $(VENV)/bin/voila $(APP_NB) \
+	  --no-browser --port=$(APP_PORT) --Voila.ip=127.0.0.1 --Voila.port_retries=0
 
-test: lint
+# The browser tests (tests/test_browser.py) drive Debian's Chromium through Playwright
+# (Playwright's own browser download is not used). Installed here when missing; without
+# root or sudo this says what to install, and the browser tests skip, saying why.
+browser:
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; \
+	then :; \
+	else \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; \
+	  elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then SUDO=sudo; \
+	  else SUDO=none; fi; \
+	  if [ "$$SUDO" = none ] || ! command -v apt-get >/dev/null 2>&1; then \
+	    echo "make: Chromium is missing and cannot be installed here (needs root or sudo" \
+	         "and apt-get): install the system package (Debian: apt-get install chromium);" \
+	         "the browser tests are skipped until then" >&2; \
+	  else \
+	    echo "Installing Debian's chromium package for the browser tests (apt-get) ..."; \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    $$SUDO apt-get install -y -q chromium >/dev/null 2>&1 \
+	      || { $$SUDO apt-get update -q >/dev/null && $$SUDO apt-get install -y -q chromium >/dev/null; } \
+	      || { echo "make: apt-get install chromium failed" >&2; exit 1; }; \
+	  fi; \
+	fi
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check bldc_course tests benchmarks notebooks app
+	$(VENV)/bin/ruff format --check bldc_course tests benchmarks app
+
+test: lint browser
 	$(PY) -m pytest tests
 
 bench: $(STAMP)
