@@ -18,7 +18,10 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
 * the first run's compilation: import and one closed loop of each scheme with an empty
   numba cache, in a fresh interpreter;
 * lecture 3's speed-PI panel: the redraw after a slider move (ms, median and 90th
-  percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it).
+  percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it);
+* the tuning dashboard (``make app``) in a browser: from a key press on a slider handle to
+  the new figure in the page (ms, median and 90th percentile over ``BENCH_REDRAW_MOVES``
+  moves; Voila and the system's Chromium driven by Playwright).
 
 Timing lives here and only here: no test and no notebook cell asserts on elapsed time.
 """
@@ -281,6 +284,83 @@ def bench_widget_redraw(results, moves=REDRAW_MOVES):
         }
 
 
+#: A figure redrawn in the page: its image's (blob) address changed, the new image loaded.
+_NEW_IMAGE = """([sel, old]) => { const i = document.querySelector(sel);
+    return i !== null && i.src !== old && i.complete && i.naturalWidth > 0; }"""
+
+
+def bench_browser_redraw(results, moves=REDRAW_MOVES):
+    """The dashboard under Voila in Chromium (Playwright): ``moves`` key presses on the
+    kd slider's handle, End and Home in turn (each a new simulation, never the same
+    figure twice in a row), each timed from the press to the new figure loaded in the
+    page. The fronts are the lectures' saved runs when there are any
+    (``BLDC_COURSE_RESULTS``, default ``notebooks/results``). Median and 90th
+    percentile (ms); skipped (a note in the table) without Chromium."""
+    import shutil
+    import signal
+    import socket
+    import tempfile
+    import urllib.request
+    from pathlib import Path
+
+    import jupytext
+
+    key = f"dashboard redraw in the browser, {{}} of {moves} moves (ms)"
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        results[key.format("median")] = "skipped: no chromium (make test installs it)"
+        return
+    from playwright.sync_api import sync_playwright
+
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as top, socket.socket() as sock:
+        nb = Path(top) / "dashboard.ipynb"
+        jupytext.write(jupytext.read(root / "app" / "dashboard.py"), nb)
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+        sock.close()
+        saved = os.environ.get("BLDC_COURSE_RESULTS") or str(root / "notebooks" / "results")
+        env = {**os.environ, "PYTHONPATH": str(root), "BLDC_COURSE_RESULTS": saved}
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={port}",
+             "--Voila.ip=127.0.0.1", "--Voila.port_retries=0"],
+            cwd=top, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )  # fmt: skip
+        try:
+            url = f"http://127.0.0.1:{port}/"
+            deadline = time.monotonic() + 120
+            while True:
+                try:
+                    urllib.request.urlopen(url, timeout=5).close()
+                    break
+                except OSError:
+                    if time.monotonic() > deadline or proc.poll() is not None:
+                        raise RuntimeError("bench: the dashboard's Voila did not start") from None
+                    time.sleep(0.5)
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+                page = browser.new_page(viewport={"width": 1400, "height": 1000})
+                page.set_default_timeout(60_000)
+                page.goto(url, timeout=240_000)
+                page.wait_for_function(_NEW_IMAGE, arg=["img.bldc-figure", ""], timeout=240_000)
+                fig = page.locator("img.bldc-figure")
+                handle = page.locator(".bldc-slider-kd .noUi-handle")
+                ts = []
+                for k in range(moves + 1):  # the first move is a warm-up
+                    old = fig.get_attribute("src")
+                    t0 = time.perf_counter()
+                    handle.press("End" if k % 2 == 0 else "Home")
+                    page.wait_for_function(_NEW_IMAGE, arg=["img.bldc-figure", old])
+                    ts.append(1e3 * (time.perf_counter() - t0))
+                browser.close()
+        finally:
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(30)
+    for name, q in (("median", 50), ("p90", 90)):
+        results[key.format(name)] = float(np.percentile(ts[1:], q))
+
+
 TARGETS = {
     "six-step switching, 1 cand, 1 core": "<= 3",
     "six-step average, 1 cand, 1 core": "<= 1",
@@ -295,11 +375,14 @@ TARGETS = {
     "closed loop foc, batch speed-up vs 10 single calls": ">= 1.7",
     "NSGA-II six-step + FOC, pop 10, 30 gen (s)": "< 20 s",
     f"speed-PI panel redraw, six-step, p90 of {REDRAW_MOVES} moves (ms)": "< 1000 ms",
+    f"dashboard redraw in the browser, median of {REDRAW_MOVES} moves (ms)": "< 300 ms",
 }
 
 
 def figure(k, v):
     """A result as the table shows it: a number with its unit, or a redraw's parts (ms)."""
+    if isinstance(v, str):
+        return v
     if isinstance(v, dict):
         rest = " / ".join(f"{p} {x:.0f}" for p, x in v.items() if p != "total")
         return f"{v['total']:.0f} ({rest})"
@@ -345,11 +428,12 @@ def main():
     bench_single_call(results)
     bench_tuning(results)
     bench_widget_redraw(results)
+    bench_browser_redraw(results)
     bench_compile(results)
     ref = results["six-step average, 1 cand, 1 core"]
     print(f"{'job':62s} {'ms per simulated s':>20s}")
     for k, v in results.items():
-        if isinstance(v, dict):
+        if isinstance(v, (dict, str)):
             print(f"{k:62s} {figure(k, v):>20s}")
         elif "(s)" in k or "(ms)" in k or "speed-up" in k or " / " in k:
             print(f"{k:62s} {v:20.3g}")

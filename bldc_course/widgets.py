@@ -34,9 +34,13 @@ class _FigureImage:
     """A figure shown in an ``ipywidgets.Image`` and redrawn in place.
 
     :meth:`show` takes a new figure: drawn once with its own (constrained) layout, which
-    is then kept, so that a redraw after new line data (:meth:`refresh`) is one Agg draw
-    and a fast PNG encoding, with no layout pass. ``output`` is an ``ipywidgets.Output``
-    that holds the image (so a panel's ``output`` still shows its figure).
+    is then kept. :meth:`refresh` redraws it after the data of some of its artists (the
+    *dynamic* ones: a run's lines, a title, a legend) changed: while every axis keeps its
+    limits, the rest (axes, ticks, labels, a front: most of the text, which is most of
+    the drawing time) is a saved background, restored, and only the dynamic artists are
+    drawn on it; when a limit moved, the whole figure is drawn again. Then a fast PNG
+    encoding. ``output`` is an ``ipywidgets.Output`` that holds the image (so a panel's
+    ``output`` still shows its figure).
     """
 
     def __init__(self):
@@ -58,6 +62,8 @@ class _FigureImage:
             },
         )
         self.figure = None
+        self._background = None
+        self._limits = None
 
     def show(self, fig):
         """Lay out and draw a new figure, then show it."""
@@ -68,27 +74,73 @@ class _FigureImage:
         FigureCanvasAgg(fig)  # (sets fig.canvas)
         fig.canvas.draw()  # the layout engine places the axes once ...
         fig.set_layout_engine("none")  # ... and they stay there
-        self.figure = fig
-        self.refresh(draw=False)
+        for ax in fig.axes:  # so does a legend placed "best": its search through the
+            lg = ax.get_legend()  # data is slower than drawing the figure
+            if lg is not None and getattr(lg, "_loc", None) == 0 and hasattr(lg, "set_loc"):
+                lg.set_loc(tuple(lg.get_window_extent().transformed(ax.transAxes.inverted()).p0))
+        self.figure, self._background = fig, None
+        self._send()
 
-    def refresh(self, draw=True):
-        """Redraw the figure (after its artists changed) and send the PNG to the page."""
+    def _axis_limits(self):
+        axes = list(self.figure.axes)
+        axes += [c for ax in self.figure.axes for c in ax.child_axes]  # (secondary axes)
+        return tuple((ax.get_xlim(), ax.get_ylim()) for ax in axes)
+
+    def refresh(self, dynamic):
+        """Redraw after the artists ``dynamic`` changed; send the PNG to the page.
+
+        Parameters
+        ----------
+        dynamic : sequence of matplotlib.artist.Artist
+            Every artist whose data, text or visibility changed since the last draw.
+        """
+        fig, canvas = self.figure, self.figure.canvas
+        limits = self._axis_limits()
+        if self._background is None or limits != self._limits:
+            for a in dynamic:  # the background: the figure without them
+                a.set_animated(True)
+            try:
+                canvas.draw()
+            finally:
+                for a in dynamic:  # (at rest the figure draws whole, e.g. in savefig)
+                    a.set_animated(False)
+            self._background, self._limits = canvas.copy_from_bbox(fig.bbox), limits
+        else:
+            canvas.restore_region(self._background)
+        for a in dynamic:
+            if a.get_visible():
+                fig.draw_artist(a)
+        self._send()
+
+    def _send(self):
         from PIL import Image
 
-        if draw:
-            self.figure.canvas.draw()
-        buf = io.BytesIO()
-        Image.fromarray(np.asarray(self.figure.canvas.buffer_rgba())).save(
-            buf, format="png", compress_level=1
-        )
+        buf = io.BytesIO()  # (RGB: the background is opaque)
+        rgb = np.ascontiguousarray(np.asarray(self.figure.canvas.buffer_rgba())[..., :3])
+        Image.fromarray(rgb).save(buf, format="png", compress_level=1)
         self.image.value = buf.getvalue()
 
 
 def _rescale(*axes):
-    """Limits of ``axes`` refitted to their (changed) line data."""
-    for ax in axes:
-        ax.relim()
-        ax.autoscale_view()
+    """Limits of ``axes`` refitted to their (changed) line data, on round tick values; the
+    old ones are kept while they hold the new data and it fills most of them (so that a
+    small change keeps them, and the redraw can skip the axes)."""
+    import matplotlib as mpl
+
+    with mpl.rc_context({"axes.autolimit_mode": "round_numbers"}):
+        for ax in axes:
+            old = (ax.get_xlim(), ax.get_ylim())
+            ax.relim()
+            ax.autoscale_view()
+            new = (ax.get_xlim(), ax.get_ylim())
+            if all(o0 <= n0 and n1 <= o1 and n1 - n0 >= 0.6 * (o1 - o0)
+                   for (o0, o1), (n0, n1) in zip(old, new, strict=True)):  # fmt: skip
+                ax.set_xlim(old[0], auto=None)  # (auto=None: still autoscaled next time)
+                ax.set_ylim(old[1], auto=None)
+
+
+def _legends(*axes):
+    return [lg for lg in (ax.get_legend() for ax in axes) if lg is not None]
 
 
 # --------------------------------------------------------------------------------------
@@ -375,10 +427,9 @@ class PositionPIDPanel:
         r, fig = self.result, self.figure
         axp, axt = fig.axes[0], fig.axes[1]
         t = 1e3 * np.asarray(r.t)
-        for ln in axp.lines:
-            name = {"reference": "theta_ref", "position": "theta_m"}.get(ln.get_label())
-            if name:
-                ln.set_data(t, np.asarray(getattr(r, name)))
+        for ln in axp.lines:  # (the reference is the setting's: it stays)
+            if ln.get_label() == "position":
+                ln.set_data(t, np.asarray(r.theta_m))
         axt.lines[0].set_data(t, 1e3 * np.asarray(r.torque_mean))
         # the title candidate_view writes
         state = (
@@ -388,14 +439,18 @@ class PositionPIDPanel:
         )
         axp.set_title(f"{self.scheme}: {state}", fontsize="medium")
         _rescale(axp, axt)
+        dynamic = [ln for ln in axp.lines if ln.get_label() == "position"]
+        dynamic += [axt.lines[0], axp.title]  # (the legends stay: "reference", "position")
         if len(self._F):
-            pts = [self._F]
+            axf = fig.axes[2]
             star[0].set_visible(not obj["failed"])
             if not obj["failed"]:
                 star[0].set_data([obj["iae"]], [obj["thd"]])
-                pts.append(np.array([[obj["iae"], obj["thd"]]]))
-            _limits(fig.axes[2], np.vstack(pts))
-        self._view.refresh()
+                (x0, x1), (y0, y1) = axf.get_xlim(), axf.get_ylim()
+                if not (x0 < obj["iae"] < x1 and y0 < obj["thd"] < y1):  # else kept
+                    _limits(axf, np.vstack([self._F, [[obj["iae"], obj["thd"]]]]))
+            dynamic += star
+        self._view.refresh(dynamic)
 
     def _ipython_display_(self):
         display(self.widget)
@@ -689,7 +744,7 @@ class SpeedPIPanel:
             tl, wl = linear["linear model"]
             lin[0].set_data(1e3 * np.asarray(tl, dtype=float), np.asarray(wl, dtype=float))
         _rescale(aw, au, at)
-        self._view.refresh()
+        self._view.refresh([aw.lines[0], au.lines[0], at.lines[0], *lin, *_legends(aw)])
 
     def _ipython_display_(self):
         display(self.widget)
@@ -1083,10 +1138,10 @@ class TuningDashboard:
             self.speed_figure = plots.speed(r, ["speed"])
             self._speed_view.show(self.speed_figure)
         else:
-            ln = self.speed_figure.axes[0].lines[0]
-            ln.set_data(1e3 * np.asarray(r.t), np.asarray(r.omega))
-            _rescale(self.speed_figure.axes[0])
-            self._speed_view.refresh()
+            ax = self.speed_figure.axes[0]
+            ax.lines[0].set_data(1e3 * np.asarray(r.t), np.asarray(r.omega))
+            _rescale(ax)
+            self._speed_view.refresh([ax.lines[0]])
 
     def _ipython_display_(self):
         display(self.widget)

@@ -65,19 +65,31 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+def _terminal(config):
+    """The terminal's stderr while pytest captures fd 2 (else sys.stderr)."""
+    capman = config.pluginmanager.getplugin("capturemanager") if config else None
+    err = getattr(getattr(capman, "_global_capturing", None), "err", None)
+    fd = getattr(err, "targetfd_save", None)
+    return os.fdopen(os.dup(fd), "w") if isinstance(fd, int) else sys.stderr
+
+
 @contextlib.contextmanager
-def hard_limit(seconds):
-    """End the process (tracebacks on stderr) if the block overruns ``seconds``."""
-    faulthandler.dump_traceback_later(seconds, exit=True)
+def hard_limit(seconds, config=None):
+    """End the process if the block overruns ``seconds``: "Timeout" and every thread's
+    traceback on the terminal, exit code 1 (a hung page fails the run, not blocks it)."""
+    out = _terminal(config)
+    faulthandler.dump_traceback_later(seconds, exit=True, file=out)
     try:
         yield
     finally:
         faulthandler.cancel_dump_traceback_later()
+        if out is not sys.stderr:
+            out.close()
 
 
 @pytest.fixture(autouse=True)
-def _limit():
-    with hard_limit(LIMIT_S):
+def _limit(request):
+    with hard_limit(LIMIT_S, request.config):
         yield
 
 
@@ -126,10 +138,10 @@ def server(cmd, cwd, url, env=None, wait_s=120.0):
 
 
 @pytest.fixture(scope="module")
-def browser():
+def browser(request):
     from playwright.sync_api import sync_playwright
 
-    with hard_limit(120), sync_playwright() as p:
+    with hard_limit(120, request.config), sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"], timeout=ACTION_MS)
         try:
             yield b
@@ -167,9 +179,9 @@ def _tiny_results(top):
 
 
 @pytest.fixture(scope="module")
-def dashboard(tmp_path_factory):
+def dashboard(tmp_path_factory, request):
     top = tmp_path_factory.mktemp("app")
-    with hard_limit(LIMIT_S):
+    with hard_limit(LIMIT_S, request.config):
         given = os.environ.get("BLDC_COURSE_RESULTS")
         results = Path(given) if SCREENSHOT and given else _tiny_results(top / "results")
         nb = top / "dashboard.ipynb"
@@ -248,7 +260,7 @@ def _lecture_with_a_panel():
 
 
 @pytest.fixture(scope="module")
-def lab(tmp_path_factory):
+def lab(tmp_path_factory, request):
     top = tmp_path_factory.mktemp("lab")
     src = _lecture_with_a_panel()
     shutil.copy(src, top / src.name)
@@ -271,7 +283,7 @@ def lab(tmp_path_factory):
     ]
     if os.geteuid() == 0:
         cmd.append("--allow-root")  # fmt: skip
-    with hard_limit(LIMIT_S), server(cmd, top, f"http://127.0.0.1:{port}/api?token={token}",
+    with hard_limit(LIMIT_S, request.config), server(cmd, top, f"http://127.0.0.1:{port}/api?token={token}",
                                      env={"BLDC_COURSE_TEST": "1"}):  # fmt: skip
         yield f"http://127.0.0.1:{port}/lab?token={token}&reset", src.name
 

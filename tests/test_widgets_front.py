@@ -163,3 +163,18 @@ def test_configure_changes_scheme_front_and_ranges(panel, front):
         assert s.min == pytest.approx(xl[j]) and s.max == pytest.approx(max(xu[j], X[0, j]))
     np.testing.assert_allclose(g, np.clip(X[0], xl, np.maximum(xu, X[0])))  # gains kept
     assert len(panel.figure.axes) == 2 and panel.result.settings["scheme"] == "foc"
+
+
+def test_the_redraw_in_place_draws_what_a_full_draw_draws(panel, front):
+    import io
+
+    from PIL import Image
+
+    X, _ = front
+    for g in (X[1], X[2], [600.0, 4e4, 0.05]):  # the axes kept or refitted
+        panel.set_gains(g)
+        sent = np.asarray(Image.open(io.BytesIO(panel.image.value)).convert("RGB"))
+        panel.figure.canvas.draw()
+        full = np.asarray(panel.figure.canvas.buffer_rgba())[..., :3]
+        assert sent.shape == full.shape
+        assert np.mean(np.any(sent != full, axis=-1)) < 1e-3
