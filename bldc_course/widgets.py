@@ -122,21 +122,19 @@ class _FigureImage:
 
 
 def _rescale(*axes):
-    """Limits of ``axes`` refitted to their (changed) line data, on round tick values; the
-    old ones are kept while they hold the new data and it fills most of them (so that a
-    small change keeps them, and the redraw can skip the axes)."""
+    """The y limits of ``axes`` (time series: x stays) refitted to their changed line data,
+    on round tick values; the old ones are kept while they hold the new data and it fills
+    most of them (so that a small change keeps them, and the redraw can skip the axes)."""
     import matplotlib as mpl
 
     with mpl.rc_context({"axes.autolimit_mode": "round_numbers"}):
         for ax in axes:
-            old = (ax.get_xlim(), ax.get_ylim())
+            o0, o1 = ax.get_ylim()
             ax.relim()
-            ax.autoscale_view()
-            new = (ax.get_xlim(), ax.get_ylim())
-            if all(o0 <= n0 and n1 <= o1 and n1 - n0 >= 0.6 * (o1 - o0)
-                   for (o0, o1), (n0, n1) in zip(old, new, strict=True)):  # fmt: skip
-                ax.set_xlim(old[0], auto=None)  # (auto=None: still autoscaled next time)
-                ax.set_ylim(old[1], auto=None)
+            ax.autoscale_view(scalex=False)
+            n0, n1 = ax.get_ylim()
+            if o0 <= n0 and n1 <= o1 and n1 - n0 >= 0.6 * (o1 - o0):
+                ax.set_ylim(o0, o1, auto=None)  # (auto=None: still autoscaled next time)
 
 
 def _legends(*axes):

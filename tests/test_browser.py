@@ -214,7 +214,7 @@ def move_kd(page, key):
 def test_dashboard_slider_redraws_figure_and_readout_and_a_bad_entry_is_one_line(
     browser, dashboard
 ):
-    page = open_dashboard(browser, dashboard, height=1700 if SCREENSHOT else 1000)
+    page = open_dashboard(browser, dashboard, height=1250 if SCREENSHOT else 1000)
     fig, readout = page.locator("img.bldc-figure"), page.locator(".bldc-readout")
     assert "front" in page.locator("body").inner_text()
     before, text0 = fig.screenshot(), readout.inner_text()
