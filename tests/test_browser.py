@@ -183,7 +183,7 @@ def dashboard(tmp_path_factory, request):
     top = tmp_path_factory.mktemp("app")
     with hard_limit(LIMIT_S, request.config):
         given = os.environ.get("BLDC_COURSE_RESULTS")
-        results = Path(given) if SCREENSHOT and given else _tiny_results(top / "results")
+        results = Path(given).resolve() if SCREENSHOT and given else _tiny_results(top / "results")
         nb = top / "dashboard.ipynb"
         jupytext.write(jupytext.read(ROOT / "app" / "dashboard.py"), nb)
         port = _free_port()
