@@ -1107,6 +1107,7 @@ class TuningDashboard:
                 s = self.panel.sliders[name]
                 s.max = max(s.max, v)  # a typed gain beyond the box widens the slider
                 s.min = min(s.min, v)
+                s.step = (s.max - s.min) / 1000.0
             s.value = v
 
         self._guard(act)
