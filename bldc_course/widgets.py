@@ -7,17 +7,138 @@ notebook test calls it directly (no front end needed), so every panel runs headl
 ``continuous_update=False`` (kf_book's habit): a redraw simulates the motor and draws a
 figure, which costs more than a frame. Figures come from :mod:`bldc_course.plots`.
 
+A panel builds its figure once and, on a slider move, puts the new data into the figure's
+lines and redraws only that figure (laid out on the first draw, then kept), sent to the
+page as a PNG in an ``ipywidgets.Image``: a tenth of a second where displaying a new
+figure each time (a second layout pass and a tight bounding box) took several.
+
 Physics modules never import this one; it imports ipywidgets and (through plots)
 matplotlib.
 """
 
 from __future__ import annotations
 
+import io
+
 import ipywidgets as widgets
 import numpy as np
 from IPython.display import clear_output, display
 
 __all__: list[str] = []
+
+#: Resolution (dots per inch) of the panels' figures in the page.
+DPI = 80
+
+
+class _FigureImage:
+    """A figure shown in an ``ipywidgets.Image`` and redrawn in place.
+
+    :meth:`show` takes a new figure: drawn once with its own (constrained) layout, which
+    is then kept. :meth:`refresh` redraws it after the data of some of its artists (the
+    *dynamic* ones: a run's lines, a title, a legend) changed: while every axis keeps its
+    limits, the rest (axes, ticks, labels, a front: most of the text, which is most of
+    the drawing time) is a saved background, restored, and only the dynamic artists are
+    drawn on it; when a limit moved, the whole figure is drawn again. Then a fast PNG
+    encoding. ``output`` is an ``ipywidgets.Output`` that holds the image (so a panel's
+    ``output`` still shows its figure).
+    """
+
+    def __init__(self):
+        self.image = widgets.Image(format="png", layout=widgets.Layout(max_width="100%"))
+        self.image.add_class("bldc-panel-figure")  # (for the browser tests)
+        self.output = widgets.Output()
+        self.output.outputs = (
+            {
+                "output_type": "display_data",
+                "metadata": {},
+                "data": {
+                    "text/plain": "figure",
+                    "application/vnd.jupyter.widget-view+json": {
+                        "version_major": 2,
+                        "version_minor": 0,
+                        "model_id": self.image.model_id,
+                    },
+                },
+            },
+        )
+        self.figure = None
+        self._background = None
+        self._limits = None
+
+    def show(self, fig):
+        """Lay out and draw a new figure, then show it."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        fig.set_dpi(DPI)
+        fig.patch.set_facecolor("white")  # an RGBA PNG on any page background
+        FigureCanvasAgg(fig)  # (sets fig.canvas)
+        fig.canvas.draw()  # the layout engine places the axes once ...
+        fig.set_layout_engine("none")  # ... and they stay there
+        for ax in fig.axes:  # so does a legend placed "best": its search through the
+            lg = ax.get_legend()  # data is slower than drawing the figure
+            if lg is not None and getattr(lg, "_loc", None) == 0 and hasattr(lg, "set_loc"):
+                lg.set_loc(tuple(lg.get_window_extent().transformed(ax.transAxes.inverted()).p0))
+        self.figure, self._background = fig, None
+        self._send()
+
+    def _axis_limits(self):
+        axes = list(self.figure.axes)
+        axes += [c for ax in self.figure.axes for c in ax.child_axes]  # (secondary axes)
+        return tuple((ax.get_xlim(), ax.get_ylim()) for ax in axes)
+
+    def refresh(self, dynamic):
+        """Redraw after the artists ``dynamic`` changed; send the PNG to the page.
+
+        Parameters
+        ----------
+        dynamic : sequence of matplotlib.artist.Artist
+            Every artist whose data, text or visibility changed since the last draw.
+        """
+        fig, canvas = self.figure, self.figure.canvas
+        limits = self._axis_limits()
+        if self._background is None or limits != self._limits:
+            for a in dynamic:  # the background: the figure without them
+                a.set_animated(True)
+            try:
+                canvas.draw()
+            finally:
+                for a in dynamic:  # (at rest the figure draws whole, e.g. in savefig)
+                    a.set_animated(False)
+            self._background, self._limits = canvas.copy_from_bbox(fig.bbox), limits
+        else:
+            canvas.restore_region(self._background)
+        for a in dynamic:
+            if a.get_visible():
+                fig.draw_artist(a)
+        self._send()
+
+    def _send(self):
+        from PIL import Image
+
+        buf = io.BytesIO()  # (RGB: the background is opaque)
+        rgb = np.ascontiguousarray(np.asarray(self.figure.canvas.buffer_rgba())[..., :3])
+        Image.fromarray(rgb).save(buf, format="png", compress_level=1)
+        self.image.value = buf.getvalue()
+
+
+def _rescale(*axes):
+    """The y limits of ``axes`` (time series: x stays) refitted to their changed line data,
+    on round tick values; the old ones are kept while they hold the new data and it fills
+    most of them (so that a small change keeps them, and the redraw can skip the axes)."""
+    import matplotlib as mpl
+
+    with mpl.rc_context({"axes.autolimit_mode": "round_numbers"}):
+        for ax in axes:
+            o0, o1 = ax.get_ylim()
+            ax.relim()
+            ax.autoscale_view(scalex=False)
+            n0, n1 = ax.get_ylim()
+            if o0 <= n0 and n1 <= o1 and n1 - n0 >= 0.6 * (o1 - o0):
+                ax.set_ylim(o0, o1, auto=None)  # (auto=None: still autoscaled next time)
+
+
+def _legends(*axes):
+    return [lg for lg in (ax.get_legend() for ax in axes) if lg is not None]
 
 
 # --------------------------------------------------------------------------------------
@@ -60,81 +181,143 @@ class PositionPIDPanel:
     solution : ipywidgets.Dropdown
         Loads a solution of the front into the sliders.
     output : ipywidgets.Output
-        Where the figure is drawn.
+        Where the figure is drawn (it holds :attr:`image`).
+    image : ipywidgets.Image
+        The figure as a PNG, redrawn in place by :meth:`update`.
     result : Result or None
         The last simulation.
     figure : matplotlib.figure.Figure or None
-        The last figure (:func:`bldc_course.plots.candidate_view`).
+        The figure (:func:`bldc_course.plots.candidate_view`), built on the first draw;
+        each :meth:`update` puts the new run into its lines.
+    on_update : list of callable
+        Called as ``f(panel)`` after each :meth:`update` (a dashboard redraws its other
+        figures from :attr:`result`).
     widget : ipywidgets.VBox
         The whole panel.
     """
 
     def __init__(self, scheme="six-step", run=None, *, gains=None, bounds=None, **simulate_kwargs):
-        from .defaults import default_gains, default_position_bounds
         from .simulate import SCHEMES
 
         if scheme not in SCHEMES:
             raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
-        self.scheme = scheme
-        self.run = run
-        self.simulate_kwargs = dict(simulate_kwargs)
-        self._closed_loop = None  # the ClosedLoop of these settings, made by update()
-        if run is not None:
-            X, F = (run.X, run.F) if hasattr(run, "X") else run
-            self._X = np.asarray(X, dtype=float).reshape(-1, 3)
-            self._F = np.asarray(F, dtype=float).reshape(-1, 2)
-        else:
-            self._X, self._F = np.zeros((0, 3)), np.zeros((0, 2))
-        if bounds is None:
-            if run is not None and getattr(run, "bounds", None) is not None:
-                bounds = run.bounds
-            else:
-                bounds = default_position_bounds(
-                    scheme, self.simulate_kwargs.get("motor"), self.simulate_kwargs.get("drive")
-                )
-        xl, xu = bounds.as_arrays() if hasattr(bounds, "as_arrays") else bounds
-        xl, xu = np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
-        if xl.shape != (3,) or xu.shape != (3,) or not np.all(xl < xu):
-            raise ValueError(f"bounds = {bounds!r}: need (xl, xu) with 3 values each, xl < xu")
-        if gains is None:
-            gains = self._X[0] if len(self._X) else default_gains(scheme)["position"]
-        g = np.asarray(gains, dtype=float).reshape(-1)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ValueError(f"gains = {gains!r}: must be 3 finite numbers [kp, ki, kd]")
-        units = ("1/s", "1/s^2", "-")
         self.sliders = {}
-        for j, name in enumerate(("kp", "ki", "kd")):
-            lo, hi = float(xl[j]), float(xu[j])
-            hi = max(hi, float(g[j]))  # a given gain beyond the box widens the slider
+        units = ("1/s", "1/s^2", "-")
+        for name, unit in zip(("kp", "ki", "kd"), units, strict=True):
             self.sliders[name] = widgets.FloatSlider(
-                value=float(np.clip(g[j], lo, hi)),
-                min=lo,
-                max=hi,
-                step=(hi - lo) / 1000.0,
-                description=f"{name} ({units[j]})",
+                description=f"{name} ({unit})",
                 readout_format=".4g",
                 continuous_update=False,
                 style={"description_width": "initial"},
                 layout=widgets.Layout(width="32%"),
-            )
-        options = [("custom", -1)] + [
-            (f"solution {i + 1}: f1 = {f[0]:.5g} rad s, f2 = {f[1]:.4g}", i)
-            for i, f in enumerate(self._F)
-        ]
+            ).add_class(f"bldc-slider-{name}")
         self.solution = widgets.Dropdown(
-            options=options, value=-1, description="load", layout=widgets.Layout(width="60%")
-        )
+            options=[("custom", -1)], value=-1, description="load",
+            layout=widgets.Layout(width="60%"),
+        )  # fmt: skip
         self.status = widgets.HTML()
-        self.output = widgets.Output()
+        self._view = _FigureImage()
+        self.output = self._view.output
+        self.image = self._view.image
         self.result = None
         self.figure = None
+        self.on_update = []
         self._busy = False
+        self.configure(scheme, run, gains=gains, bounds=bounds, update=False, **simulate_kwargs)
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
         self.solution.observe(self._on_solution, names="value")
         self.widget = widgets.VBox(
             [self.solution, widgets.HBox(list(self.sliders.values())), self.status, self.output]
         )
+
+    def configure(self, scheme, run=None, *, gains=None, bounds=None, update=True,
+                  **simulate_kwargs):  # fmt: skip
+        """Change the setting: scheme, front and simulation settings (a dashboard's menus).
+
+        The arguments are those of :class:`PositionPIDPanel`; ``gains`` default to the
+        sliders' values (the front's first solution, or the default gains, when the panel
+        is new). The sliders take the new ranges, the menu the new front.
+
+        Parameters
+        ----------
+        scheme : str
+            ``"six-step"`` or ``"foc"``.
+        run : TuningRun or tuple, optional
+            The front (see :class:`PositionPIDPanel`).
+        gains : array_like, optional
+            ``[kp (1/s), ki (1/s^2), kd (-)]``.
+        bounds : PositionBounds or tuple, optional
+            Slider ranges ``(xl, xu)``.
+        update : bool
+            Simulate and redraw afterwards.
+        **simulate_kwargs
+            As for :class:`PositionPIDPanel`.
+
+        Returns
+        -------
+        numpy.ndarray
+            The gains the sliders now hold.
+        """
+        from .defaults import default_gains, default_position_bounds
+        from .simulate import SCHEMES
+
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+        if run is not None:
+            X, F = (run.X, run.F) if hasattr(run, "X") else run
+            X = np.asarray(X, dtype=float).reshape(-1, 3)
+            F = np.asarray(F, dtype=float).reshape(-1, 2)
+        else:
+            X, F = np.zeros((0, 3)), np.zeros((0, 2))
+        if bounds is None:
+            if run is not None and getattr(run, "bounds", None) is not None:
+                bounds = run.bounds
+            else:
+                bounds = default_position_bounds(
+                    scheme, simulate_kwargs.get("motor"), simulate_kwargs.get("drive")
+                )
+        xl, xu = bounds.as_arrays() if hasattr(bounds, "as_arrays") else bounds
+        xl, xu = np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
+        if xl.shape != (3,) or xu.shape != (3,) or not np.all(xl < xu):
+            raise ValueError(f"bounds = {bounds!r}: need (xl, xu) with 3 values each, xl < xu")
+        if gains is None:
+            if self.result is not None:  # a configured panel keeps its gains
+                gains = self.gains
+            else:
+                gains = X[0] if len(X) else default_gains(scheme)["position"]
+        g = np.asarray(gains, dtype=float).reshape(-1)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ValueError(f"gains = {gains!r}: must be 3 finite numbers [kp, ki, kd]")
+        self.scheme = scheme
+        self.run = run
+        self.simulate_kwargs = dict(simulate_kwargs)
+        self._closed_loop = None  # the ClosedLoop of these settings, made by update()
+        self._X, self._F = X, F
+        self._busy = True
+        try:
+            for j, s in enumerate(self.sliders.values()):
+                lo, hi = float(xl[j]), max(float(xu[j]), float(g[j]))  # a given gain beyond
+                # the box widens the slider
+                if lo > s.max:  # (the order keeps min <= max at every step)
+                    s.max, s.min = hi, lo
+                else:
+                    s.min, s.max = lo, hi
+                s.step = (hi - lo) / 1000.0
+                s.value = float(np.clip(g[j], lo, hi))
+            options = [("custom", -1)] + [
+                (f"solution {i + 1}: f1 = {f[0]:.5g} rad s, f2 = {f[1]:.4g}", i)
+                for i, f in enumerate(F)
+            ]
+            self.solution.value = -1
+            self.solution.options = options
+            self.solution.value = -1
+        finally:
+            self._busy = False
+        self.figure = None  # another setting: a new figure on the next draw
+        if update:
+            self.update()
+        return self.gains
 
     # --- callbacks ----------------------------------------------------------------------
     @property
@@ -189,7 +372,6 @@ class PositionPIDPanel:
             The candidate's objectives: ``iae`` (rad s), ``thd`` (-), ``final_error``
             (rad), ``failed`` (bool).
         """
-        from . import plots
         from .simulate import ClosedLoop
 
         if self._closed_loop is None:  # the panel's setting, prepared on the first draw
@@ -221,13 +403,52 @@ class PositionPIDPanel:
                 f"final error {obj['final_error']:.2e} rad; {dom}"
             )
         )
-        self.figure = plots.candidate_view(
-            self.result, self.run if len(self._F) else None, title=self.scheme
-        )
-        with self.output:
-            clear_output(wait=True)
-            display(self.figure)
+        self._draw(obj)
+        for listener in self.on_update:
+            listener(self)
         return obj
+
+    def _draw(self, obj):
+        """The figure: built on the first draw, then its lines take the new data."""
+        from . import plots
+        from .plots.fronts import _limits
+
+        star = None
+        if self.figure is not None and len(self._F):
+            star = [ln for ln in self.figure.axes[2].lines if ln.get_label() == "this candidate"]
+        if self.figure is None or (len(self._F) and not star and not obj["failed"]):
+            self.figure = plots.candidate_view(
+                self.result, self.run if len(self._F) else None, title=self.scheme
+            )
+            self._view.show(self.figure)
+            return
+        r, fig = self.result, self.figure
+        axp, axt = fig.axes[0], fig.axes[1]
+        t = 1e3 * np.asarray(r.t)
+        for ln in axp.lines:  # (the reference is the setting's: it stays)
+            if ln.get_label() == "position":
+                ln.set_data(t, np.asarray(r.theta_m))
+        axt.lines[0].set_data(t, 1e3 * np.asarray(r.torque_mean))
+        # the title candidate_view writes
+        state = (
+            "FAILED (penalised)"
+            if obj["failed"]
+            else f"f1 = {obj['iae']:.5g} rad s, f2 = {obj['thd']:.4g}"
+        )
+        axp.set_title(f"{self.scheme}: {state}", fontsize="medium")
+        _rescale(axp, axt)
+        dynamic = [ln for ln in axp.lines if ln.get_label() == "position"]
+        dynamic += [axt.lines[0], axp.title]  # (the legends stay: "reference", "position")
+        if len(self._F):
+            axf = fig.axes[2]
+            star[0].set_visible(not obj["failed"])
+            if not obj["failed"]:
+                star[0].set_data([obj["iae"]], [obj["thd"]])
+                (x0, x1), (y0, y1) = axf.get_xlim(), axf.get_ylim()
+                if not (x0 < obj["iae"] < x1 and y0 < obj["thd"] < y1):  # else kept
+                    _limits(axf, np.vstack([self._F, [[obj["iae"], obj["thd"]]]]))
+            dynamic += star
+        self._view.refresh(dynamic)
 
     def _ipython_display_(self):
         display(self.widget)
@@ -300,7 +521,9 @@ class SpeedPIPanel:
     status : ipywidgets.HTML
         Margins, objective and timing of the last update.
     output : ipywidgets.Output
-        Where the figure is drawn.
+        Where the figure is drawn (it holds :attr:`image`).
+    image : ipywidgets.Image
+        The figure as a PNG, redrawn in place by :meth:`update`.
     result : Result or None
         The last simulation.
     summary : dict
@@ -309,7 +532,9 @@ class SpeedPIPanel:
         Seconds spent in the last update: ``simulate_s``, ``linear_s``, ``plot_s``,
         ``total_s``.
     figure : matplotlib.figure.Figure or None
-        The last figure (:func:`bldc_course.plots.speed_loop_runs`).
+        The figure (:func:`bldc_course.plots.speed_loop_runs`), built on the first draw
+        (again when the linear prediction appears or goes); an update puts the new run
+        into its lines.
     widget : ipywidgets.VBox
         The whole panel.
     """
@@ -358,7 +583,7 @@ class SpeedPIPanel:
                 continuous_update=False,
                 style={"description_width": "initial"},
                 layout=widgets.Layout(width="48%"),
-            )
+            ).add_class(f"bldc-slider-{name}")
         self.preset = widgets.Dropdown(
             options=[("custom", "")] + [(k, k) for k in self.presets],
             value="",
@@ -366,7 +591,9 @@ class SpeedPIPanel:
             layout=widgets.Layout(width="40%"),
         )
         self.status = widgets.HTML()
-        self.output = widgets.Output()
+        self._view = _FigureImage()
+        self.output = self._view.output
+        self.image = self._view.image
         self.result = None
         self.figure = None
         self.summary = {}
@@ -439,7 +666,6 @@ class SpeedPIPanel:
         """
         import time
 
-        from . import plots
         from .stage1 import evaluate_speed_pi
 
         t0 = time.perf_counter()
@@ -454,15 +680,7 @@ class SpeedPIPanel:
         if stable:
             linear = {"linear model": self.model.response(kp, ki, self.scenario)}
         t2 = time.perf_counter()
-        self.figure = plots.speed_loop_runs(
-            self.result,
-            [f"switching model, kp = {kp:.3g}, ki = {ki:.3g}"],
-            linear=linear,
-            title=f"{self.scheme}: speed loop on the stage-1 scenario",
-        )
-        with self.output:
-            clear_output(wait=True)
-            display(self.figure)
+        self._draw(f"switching model, kp = {kp:.3g}, ki = {ki:.3g}", linear)
         t3 = time.perf_counter()
         self.timing = {"simulate_s": t1 - t0, "linear_s": t2 - t1, "plot_s": t3 - t2,
                        "total_s": t3 - t0}  # fmt: skip
@@ -495,6 +713,37 @@ class SpeedPIPanel:
         )
         return dict(self.summary)
 
+    def _draw(self, label, linear):
+        """The figure: built anew when the linear curve comes or goes, else new line data."""
+        from . import plots
+
+        fig = self.figure
+        lin = None
+        if fig is not None:
+            lin = [ln for ln in fig.axes[0].lines if ln.get_label() == "linear model"]
+        if fig is None or bool(lin) != (linear is not None):
+            self.figure = plots.speed_loop_runs(
+                self.result,
+                [label],
+                linear=linear,
+                title=f"{self.scheme}: speed loop on the stage-1 scenario",
+            )
+            self._view.show(self.figure)
+            return
+        r = self.result
+        aw, au, at = fig.axes[0], fig.axes[1], fig.axes[2]
+        t = 1e3 * np.asarray(r.t)
+        aw.lines[0].set_data(t, np.asarray(r.omega))
+        aw.lines[0].set_label(label)
+        aw.get_legend().get_texts()[0].set_text(label)
+        au.lines[0].set_data(t, np.asarray(r.command if self.scheme == "six-step" else r.iq_ref))
+        at.lines[0].set_data(t, 1e3 * np.asarray(r.torque_mean))
+        if linear is not None:
+            tl, wl = linear["linear model"]
+            lin[0].set_data(1e3 * np.asarray(tl, dtype=float), np.asarray(wl, dtype=float))
+        _rescale(aw, au, at)
+        self._view.refresh([aw.lines[0], au.lines[0], at.lines[0], *lin, *_legends(aw)])
+
     def _ipython_display_(self):
         display(self.widget)
 
@@ -520,6 +769,381 @@ def speed_pi_panel(scheme="six-step", gains=None, **kwargs):
     panel = SpeedPIPanel(scheme, gains, **kwargs)
     panel.update()
     return panel
+
+
+# --------------------------------------------------------------------------------------
+# the tuning dashboard (make app: a Voila page)
+# --------------------------------------------------------------------------------------
+__all__ += ["TuningDashboard", "MOTORS", "READINGS", "find_front"]
+
+#: The motor variants of the dashboard: label -> ``MotorPars`` field changes (the
+#: paper's motor, and the same motor with a sinusoidal back-EMF, as in lecture 5).
+MOTORS = {"trapezoidal": {}, "sinusoidal": {"emf_shape": "sinusoidal"}}
+
+#: The torque readings the dashboard can report as f2 (name -> label). The hook for the
+#: selectable readings of ClosedLoop (``objective=...``): when the simulator offers more,
+#: they go here and into :meth:`TuningDashboard.setting`, and a menu offers them.
+READINGS = {"thd": "f2 = torque distortion (-)"}
+
+
+def find_front(results, evaluator_description):
+    """The saved run (``bldc_course.runs.save_run`` folders) tuned on a given setting.
+
+    Parameters
+    ----------
+    results : str or pathlib.Path
+        Folder holding saved runs (the lectures' ``notebooks/results``); missing: none.
+    evaluator_description : str
+        ``make_evaluator(...).description`` of the setting; a run matches when its
+        ``settings["evaluator"]`` is this text (same scheme, motor, speed PI, trajectory).
+
+    Returns
+    -------
+    tuple
+        ``(run, folder)``: the complete run with the most generations (then the lowest
+        seed, then the first name), loaded with :func:`~bldc_course.runs.load_run`, or
+        ``(None, None)``. A folder that does not load is passed over.
+    """
+    import json
+    import warnings
+    from pathlib import Path
+
+    from .runs import load_run
+
+    found = []
+    for meta in sorted(Path(results).glob("*/settings.json")):
+        try:
+            d = json.loads(meta.read_text(encoding="utf-8"))
+            s = d["settings"]
+            if s.get("evaluator") != evaluator_description or s["n_gen_done"] != s["n_gen"]:
+                continue
+            found.append((-int(s["n_gen"]), int(d.get("seed", 0)), meta.parent.name, meta.parent))
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    for *_, folder in sorted(found):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return load_run(folder), folder
+        except (OSError, ValueError):
+            continue
+    return None, None
+
+
+class TuningDashboard:
+    """One page to tune the cascade: scheme, motor, the position PID and the speed PI.
+
+    Built from :class:`PositionPIDPanel` (its sliders, front menu, readout and figure of
+    position, torque and the candidate on the front) with a scheme and a motor menu, the
+    speed PI's two sliders, a text box for each of the five gains, and the rotor speed.
+    The front is the saved run (under ``results``) tuned on the chosen scheme and motor
+    with the lectures' speed PI (:func:`find_front`); with another speed PI on the sliders
+    the candidate is still drawn on it, and the readout says it is not like for like.
+    A value typed into a text box is checked: a bad one shows one line in
+    :attr:`message` and changes nothing. ``make app`` serves it with Voila.
+
+    Parameters
+    ----------
+    results : str or pathlib.Path, optional
+        Folder of saved runs (default: the lectures' ``notebooks/results`` next to the
+        package, which ``make course`` fills).
+    scheme : str
+        ``"six-step"`` or ``"foc"``.
+    motor : str
+        A key of :data:`MOTORS`: ``"trapezoidal"`` or ``"sinusoidal"`` (back-EMF).
+    reading : str
+        A key of :data:`READINGS`: the torque reading reported as f2.
+    trajectory : Trajectory, optional
+        Default :func:`~bldc_course.simulate.default_trajectory` (the lectures' and the
+        saved runs'; another one finds no front).
+
+    Attributes
+    ----------
+    panel : PositionPIDPanel
+        The position PID, its readout (``panel.status``) and its figure.
+    scheme, motor : ipywidgets.ToggleButtons
+        The menus.
+    speed_sliders : dict
+        ``{"kp", "ki"}`` -> ``ipywidgets.FloatLogSlider`` of the speed PI.
+    boxes : dict
+        ``{"kp", "ki", "kd", "speed kp", "speed ki"}`` -> ``ipywidgets.Text``.
+    message : ipywidgets.HTML
+        One line about the last bad entry (empty when none).
+    front_info : ipywidgets.HTML
+        Which saved front is drawn.
+    speed_figure : matplotlib.figure.Figure
+        Rotor speed of the last run.
+    widget : ipywidgets.VBox
+        The page.
+    """
+
+    _UNITS = {"kp": "1/s", "ki": "1/s^2", "kd": "-"}
+
+    def __init__(self, results=None, *, scheme="six-step", motor="trapezoidal", reading="thd",
+                 trajectory=None):  # fmt: skip
+        from pathlib import Path
+
+        from .checks import check_scheme
+
+        check_scheme(scheme)
+        if motor not in MOTORS:
+            raise ValueError(f"motor = {motor!r}: allowed are {', '.join(MOTORS)}")
+        if reading not in READINGS:
+            raise ValueError(f"reading = {reading!r}: allowed are {', '.join(READINGS)}")
+        if results is None:
+            results = Path(__file__).resolve().parents[1] / "notebooks" / "results"
+        self.results = Path(results)
+        self.reading = reading
+        self.trajectory = trajectory
+        self.front_folder = None
+        self._fronts = {}
+        self._busy = False
+        self.scheme = widgets.ToggleButtons(options=[("six-step", "six-step"), ("FOC", "foc")],
+                                            value=scheme, description="scheme")  # fmt: skip
+        self.motor = widgets.ToggleButtons(
+            options=[(f"{k} EMF", k) for k in MOTORS], value=motor, description="motor"
+        )
+        self.speed_sliders = {
+            name: widgets.FloatLogSlider(
+                base=10.0,
+                description=f"speed {name}",
+                readout_format=".4g",
+                continuous_update=False,
+                style={"description_width": "initial"},
+                layout=widgets.Layout(width="48%"),
+            ).add_class(f"bldc-slider-speed-{name}")
+            for name in ("kp", "ki")
+        }
+        self.boxes = {
+            name: widgets.Text(
+                description=name,
+                continuous_update=False,
+                placeholder="type a value",
+                style={"description_width": "initial"},
+                layout=widgets.Layout(width="19%"),
+            ).add_class(f"bldc-box-{name.replace(' ', '-')}")
+            for name in ("kp", "ki", "kd", "speed kp", "speed ki")
+        }
+        self.message = widgets.HTML().add_class("bldc-message")
+        self.front_info = widgets.HTML()
+        self._speed_view = _FigureImage()
+        self.speed_figure = None
+        self.panel = PositionPIDPanel(scheme, **self._reset_speed(scheme, motor))
+        self.panel.status.add_class("bldc-readout")
+        self.panel.image.add_class("bldc-figure")
+        self.panel.on_update.append(self._after_update)
+        self._set_front(scheme, motor, gains=None)
+        self.scheme.observe(self._on_setting, names="value")
+        self.motor.observe(self._on_setting, names="value")
+        for s in self.speed_sliders.values():
+            s.observe(self._on_speed, names="value")
+        for name, box in self.boxes.items():
+            box.observe(lambda ch, name=name: self._on_box(name, ch["new"]), names="value")
+        p = self.panel
+        self.widget = widgets.VBox([
+            widgets.HBox([self.scheme, self.motor]),
+            self.front_info,
+            widgets.HTML("<b>position PID</b>"), p.solution, widgets.HBox(list(p.sliders.values())),
+            widgets.HTML("<b>speed PI</b>"), widgets.HBox(list(self.speed_sliders.values())),
+            widgets.HBox(list(self.boxes.values())),
+            self.message, p.status, p.output, self._speed_view.output,
+        ])  # fmt: skip
+
+    # --- the setting --------------------------------------------------------------------
+    def _motor(self, motor):
+        from .params import MotorPars
+
+        return MotorPars(**MOTORS[motor]) if MOTORS[motor] else None
+
+    def _lecture_speed(self, scheme):
+        """The speed PI of the lectures (the paper's motor's, for both motors)."""
+        from .defaults import default_gains
+
+        return np.array(default_gains(scheme)["speed"], dtype=float)
+
+    def setting(self, scheme, motor, speed_gains=None):
+        """The keyword arguments of :class:`~bldc_course.simulate.ClosedLoop` for a setting.
+
+        As the lectures pass them (so that a run saved by them has this evaluator text):
+        the motor only when not the paper's, the speed PI only when not the default one.
+
+        Parameters
+        ----------
+        scheme : str
+            ``"six-step"`` or ``"foc"``.
+        motor : str
+            A key of :data:`MOTORS`.
+        speed_gains : array_like, optional
+            ``[kp, ki]``; default the lectures'.
+
+        Returns
+        -------
+        dict
+            ``motor``, ``speed_gains``, ``trajectory`` where they are needed.
+        """
+        kw = {}
+        m = self._motor(motor)
+        lecture = self._lecture_speed(scheme)
+        spd = lecture if speed_gains is None else np.asarray(speed_gains, dtype=float)
+        if m is not None:
+            kw["motor"] = m
+        if m is not None or not np.array_equal(spd, lecture):
+            kw["speed_gains"] = [float(v) for v in spd]
+        if self.trajectory is not None:
+            kw["trajectory"] = self.trajectory
+        return kw
+
+    def _reset_speed(self, scheme, motor):
+        """Speed sliders around the lectures' speed PI of ``scheme``; the setting's kwargs."""
+        g = self._lecture_speed(scheme)
+        self._busy = True
+        try:
+            for j, s in enumerate(self.speed_sliders.values()):
+                c = np.log10(g[j])
+                lo, hi = float(c - 1.0), float(c + 1.0)  # a decade either side
+                if lo > s.max:
+                    s.max, s.min = hi, lo
+                else:
+                    s.min, s.max = lo, hi
+                s.step = 0.01
+                s.value = float(g[j])
+            unit = ("s/rad", "1/rad") if scheme == "six-step" else ("A s/rad", "A/rad")
+            for name, u in zip(("kp", "ki"), unit, strict=True):
+                self.speed_sliders[name].description = f"speed {name} ({u})"
+        finally:
+            self._busy = False
+        return self.setting(scheme, motor)
+
+    def _front(self, scheme, motor):
+        from .tuning import make_evaluator
+
+        key = (scheme, motor)
+        if key not in self._fronts:
+            desc = make_evaluator(scheme, **self.setting(scheme, motor)).description
+            self._fronts[key] = find_front(self.results, desc)
+        return self._fronts[key]
+
+    def _set_front(self, scheme, motor, gains):
+        run, folder = self._front(scheme, motor)
+        self.front_folder = folder
+        label = f"{scheme}, {motor} EMF"
+        if run is None:
+            self.front_info.value = (
+                f"No saved front for {label} under {self.results} (lectures 4 and 5 save "
+                "them: <code>make course</code>); the candidate is drawn alone."
+            )
+            gains = self.panel.gains if gains is None and self.panel.result else gains
+        else:
+            self.front_info.value = (
+                f"Front: <code>{folder.name}</code> (NSGA-II, {run.settings['pop_size']} x "
+                f"{run.settings['n_gen']} generations, seed {run.seed}, {len(run.F)} points)"
+            )
+        kw = self.setting(scheme, motor, self.speed_gains)
+        self.panel.configure(scheme, run, gains=gains, **kw)
+
+    @property
+    def speed_gains(self):
+        """The speed sliders ``[kp, ki]`` (numpy array)."""
+        return np.array([s.value for s in self.speed_sliders.values()], dtype=float)
+
+    # --- callbacks ----------------------------------------------------------------------
+    def _say(self, text=""):
+        self.message.value = f'<span style="color:#b00">{text}</span>' if text else ""
+
+    def _guard(self, action):
+        """Run ``action``; a refused value becomes the one-line message."""
+        try:
+            action()
+        except ValueError as err:  # ParameterError included
+            self._say(" ".join(str(err).split()))
+            return False
+        return True
+
+    def _on_setting(self, change):
+        scheme, motor = self.scheme.value, self.motor.value
+        self._say()
+
+        def act():
+            self._reset_speed(scheme, motor)
+            run, _ = self._front(scheme, motor)
+            gains = None if run is None else run.X[0]
+            if run is None:
+                from .defaults import default_gains
+
+                gains = default_gains(scheme)["position"]
+            self._set_front(scheme, motor, gains)
+
+        self._guard(act)
+
+    def _on_speed(self, change):
+        if self._busy:
+            return
+        self._say()
+        scheme, motor = self.scheme.value, self.motor.value
+        kw = self.setting(scheme, motor, self.speed_gains)
+        self._guard(lambda: self.panel.configure(scheme, self.panel.run, **kw))
+
+    def _on_box(self, name, text):
+        from .checks import check_real
+
+        text = text.strip()
+        if not text or self._busy:
+            return
+        speed = name.startswith("speed")
+        unit = self.speed_sliders[name[6:]].description.split("(")[-1].rstrip(")") if speed \
+            else self._UNITS[name]  # fmt: skip
+
+        def act():
+            try:
+                v = float(text)
+            except ValueError:
+                v = text  # check_real names it: not a number
+            v = check_real(name.replace(" ", "_"), v, 0.0, None, unit, lo_open=speed)
+            self._say()
+            if speed:
+                s = self.speed_sliders[name[6:]]
+                s.min, s.max = min(s.min, np.log10(v)), max(s.max, np.log10(v))
+            else:
+                s = self.panel.sliders[name]
+                s.max = max(s.max, v)  # a typed gain beyond the box widens the slider
+                s.min = min(s.min, v)
+                s.step = (s.max - s.min) / 1000.0
+            s.value = v
+
+        self._guard(act)
+
+    def _after_update(self, panel):
+        from . import plots
+
+        self._busy = True
+        try:
+            for name, v in zip(("kp", "ki", "kd"), panel.gains, strict=True):
+                self.boxes[name].value = f"{v:.6g}"
+            for name, v in zip(("kp", "ki"), self.speed_gains, strict=True):
+                self.boxes[f"speed {name}"].value = f"{v:.6g}"
+        finally:
+            self._busy = False
+        run = panel.run
+        if run is not None:
+            front_spd = self.setting(self.scheme.value, self.motor.value).get("speed_gains")
+            mine = self.setting(self.scheme.value, self.motor.value, self.speed_gains)
+            if mine.get("speed_gains") != front_spd:
+                panel.status.value += (
+                    "<br><i>The front was tuned with the lectures' speed PI; with this one the "
+                    "comparison is not like for like.</i>"
+                )
+        r = panel.result
+        if self.speed_figure is None:
+            self.speed_figure = plots.speed(r, ["speed"])
+            self._speed_view.show(self.speed_figure)
+        else:
+            ax = self.speed_figure.axes[0]
+            ax.lines[0].set_data(1e3 * np.asarray(r.t), np.asarray(r.omega))
+            _rescale(ax)
+            self._speed_view.refresh([ax.lines[0]])
+
+    def _ipython_display_(self):
+        display(self.widget)
 
 
 # --------------------------------------------------------------------------------------
