@@ -194,9 +194,9 @@ def static_widgets(nb) -> int:
 
     A published HTML page has no kernel, and the widget manager nbconvert would embed
     loads from the network: the panels would be blank.  Each widget output becomes a
-    short note plus what the widget showed when the cell ran: the outputs (figures) of
-    its ``Output`` children and the text of its ``HTML`` children, in the stored widget
-    state.  Returns the number of widgets replaced.
+    short note plus what the widget showed when the cell ran: its ``Image`` children
+    (the panels' figures), the outputs of its ``Output`` children and the text of its
+    ``HTML`` children, in the stored widget state.  Returns the number of widgets replaced.
     """
     import nbformat
 
@@ -209,7 +209,18 @@ def static_widgets(nb) -> int:
         seen.add(model_id)
         st = model.get("state", {})
         if model.get("model_name") == "OutputModel":
-            yield from st.get("outputs", [])
+            for out in st.get("outputs", []):
+                inner = out.get("data", {}).get(WIDGET_VIEW)
+                if inner is None:
+                    yield out
+                else:  # a widget displayed inside the Output
+                    yield from shown(inner.get("model_id"), seen)
+        elif model.get("model_name") == "ImageModel":
+            for buf in model.get("buffers", []):
+                if buf.get("path") == ["value"] and buf.get("encoding") == "base64":
+                    mime = "image/" + st.get("format", "png")
+                    yield {"output_type": "display_data", "metadata": {},
+                           "data": {mime: buf["data"]}}  # fmt: skip
         elif model.get("model_name") == "HTMLModel" and st.get("value"):
             yield {"output_type": "display_data", "metadata": {},
                    "data": {"text/html": st["value"]}}  # fmt: skip
