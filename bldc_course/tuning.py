@@ -609,46 +609,70 @@ def tune(
     KeyboardInterrupt
         If interrupted before the first generation has finished.
     """
+    problem = PositionPIDProblem(evaluator, bounds)
+    xl, xu = problem.xl.copy(), problem.xu.copy()
+    opts = _checked_options(problem, pop_size, n_gen, seed, crossover_eta, crossover_prob,
+                            crossover_prob_var, mutation_eta, mutation_prob,
+                            mutation_prob_var, ref_point, on_generation)  # fmt: skip
+    check_population_memory(opts["pop_size"], evaluator)
+    algorithm = _nsga2(problem, opts)
+    history, marks, interrupted = _generations(algorithm, problem, opts, progress, on_generation)
+    return _tuning_run(problem, evaluator, (xl, xu), opts, history, marks, interrupted)
+
+
+def _checked_options(problem, pop_size, n_gen, seed, c_eta, c_prob, c_pvar, m_eta, m_prob,
+                     m_pvar, ref_point, on_generation):  # fmt: skip
+    """:func:`tune`'s settings, each checked (one line naming what is wrong)."""
+    if seed is None:
+        seed = int(np.random.SeedSequence().entropy % 2**32)
+    m_pvar = 1.0 / problem.n_var if m_pvar is None else m_pvar
+    if on_generation is not None and not callable(on_generation):
+        raise TypeError(f"on_generation = {on_generation!r}: must be callable or None")
+    return {
+        "pop_size": check_int("pop_size", pop_size, MIN_POP),
+        "n_gen": check_int("n_gen", n_gen, 1),
+        "seed": check_int("seed", seed, 0),
+        "c_eta": check_real("crossover_eta", c_eta, 0.0, math.inf),
+        "c_prob": check_real("crossover_prob", c_prob, 0.0, 1.0, lo_open=False),
+        "c_pvar": check_real("crossover_prob_var", c_pvar, 0.0, 1.0, lo_open=False),
+        "m_eta": check_real("mutation_eta", m_eta, 0.0, math.inf),
+        "m_prob": check_real("mutation_prob", m_prob, 0.0, 1.0, lo_open=False),
+        "m_pvar": check_real("mutation_prob_var", m_pvar, 0.0, 1.0, lo_open=False),
+        "ref": None if ref_point is None else check_ref_point(ref_point),
+    }
+
+
+def _nsga2(problem, opts):
+    """pymoo's NSGA2 with the paper's operators, set up for ``opts["n_gen"]`` generations."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.operators.crossover.sbx import SBX
     from pymoo.operators.mutation.pm import PM
 
-    problem = PositionPIDProblem(evaluator, bounds)
-    xl, xu = problem.xl.copy(), problem.xu.copy()
-    pop_size = check_int("pop_size", pop_size, MIN_POP)
-    n_gen = check_int("n_gen", n_gen, 1)
-    if seed is None:
-        seed = int(np.random.SeedSequence().entropy % 2**32)
-    seed = check_int("seed", seed, 0)
-    c_eta = check_real("crossover_eta", crossover_eta, 0.0, math.inf)
-    c_prob = check_real("crossover_prob", crossover_prob, 0.0, 1.0, lo_open=False)
-    c_pvar = check_real("crossover_prob_var", crossover_prob_var, 0.0, 1.0, lo_open=False)
-    m_eta = check_real("mutation_eta", mutation_eta, 0.0, math.inf)
-    m_prob = check_real("mutation_prob", mutation_prob, 0.0, 1.0, lo_open=False)
-    m_pvar = 1.0 / problem.n_var if mutation_prob_var is None else mutation_prob_var
-    m_pvar = check_real("mutation_prob_var", m_pvar, 0.0, 1.0, lo_open=False)
-    ref = None if ref_point is None else check_ref_point(ref_point)
-    if on_generation is not None and not callable(on_generation):
-        raise TypeError(f"on_generation = {on_generation!r}: must be callable or None")
-    check_population_memory(pop_size, evaluator)
-
     algorithm = NSGA2(
-        pop_size=pop_size,
-        crossover=SBX(eta=c_eta, prob=c_prob, prob_var=c_pvar),
-        mutation=PM(eta=m_eta, prob=m_prob, prob_var=m_pvar),
+        pop_size=opts["pop_size"],
+        crossover=SBX(eta=opts["c_eta"], prob=opts["c_prob"], prob_var=opts["c_pvar"]),
+        mutation=PM(eta=opts["m_eta"], prob=opts["m_prob"], prob_var=opts["m_pvar"]),
         eliminate_duplicates=True,
     )
-    algorithm.setup(problem, termination=("n_gen", n_gen), seed=seed, verbose=False)
+    algorithm.setup(problem, termination=("n_gen", opts["n_gen"]), seed=opts["seed"],
+                    verbose=False)  # fmt: skip
+    return algorithm
 
+
+def _generations(algorithm, problem, opts, progress, on_generation):
+    """Run the generations; returns ``(history, marks, interrupted)``: one
+    :class:`Generation` per finished generation, per finished generation the state
+    ``(log entries, ref, ref_source)`` up to it, and whether Ctrl-C stopped the run."""
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_gen, desc="NSGA-II", unit="gen")
+        bar = tqdm(total=opts["n_gen"], desc="NSGA-II", unit="gen")
 
     history = []
     marks = []  # per finished generation: (log entries, ref, ref_source) up to it
     AX, AF = np.zeros((0, 3)), np.zeros((0, 2))
+    ref = opts["ref"]
     ref_source = "given" if ref is not None else None
     n_logged = 0
     k = 0
@@ -696,7 +720,13 @@ def tune(
     finally:
         if bar is not None:
             bar.close()
+    return history, marks, interrupted
 
+
+def _tuning_run(problem, evaluator, bounds, opts, history, marks, interrupted):
+    """The :class:`TuningRun` of the finished generations, with a warning for an
+    interrupted run, pymoo's early stop or an empty front."""
+    pop_size, n_gen = opts["pop_size"], opts["n_gen"]
     last = history[-1]
     # the state of the last finished generation (an interrupted one may have evaluated)
     n_logged, ref, ref_source = marks[len(history) - 1]
@@ -706,7 +736,7 @@ def tune(
             f"tune: interrupted after {len(history)} of {n_gen} generations; the run returned "
             f"holds the {len(history)} finished (run.interrupted is True)",
             RuntimeWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
     stopped_early = not interrupted and len(history) < n_gen
     if stopped_early:  # pymoo's own termination: mating found no candidate not yet evaluated
@@ -714,14 +744,14 @@ def tune(
             f"tune: pymoo stopped after {len(history)} of {n_gen} generations: it could make "
             "no new candidate (every offspring a duplicate); is the search box too small?",
             RuntimeWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
     if len(last.front) == 0:
         warnings.warn(
             "tune: no feasible candidate was found (every simulation failed); the front is "
             "empty. Check the bounds and the evaluator.",
             RuntimeWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
     if ref is None:  # no feasible point at all: a placeholder keeps the run well-formed
         ref = np.array([np.nan, np.nan])
@@ -741,8 +771,18 @@ def tune(
         "selection": "binary tournament: constraint violation, dominance, crowding distance",
         "survival": "RankAndCrowding (crowding distance 'cd')",
         "eliminate_duplicates": True,
-        "crossover": {"name": "SBX", "eta": c_eta, "prob": c_prob, "prob_var": c_pvar},
-        "mutation": {"name": "PM", "eta": m_eta, "prob": m_prob, "prob_var": m_pvar},
+        "crossover": {
+            "name": "SBX",
+            "eta": opts["c_eta"],
+            "prob": opts["c_prob"],
+            "prob_var": opts["c_pvar"],
+        },
+        "mutation": {
+            "name": "PM",
+            "eta": opts["m_eta"],
+            "prob": opts["m_prob"],
+            "prob_var": opts["m_pvar"],
+        },
         "ref_point": ref.tolist(),
         "ref_point_source": ref_source,
         "constraint": "G = +1 for a failed candidate, -1 otherwise (feasible: G <= 0)",
@@ -763,10 +803,10 @@ def tune(
         eval_X=np.vstack([Xn for Xn, _, _ in log]),
         eval_F=np.vstack([Fn for _, Fn, _ in log]),
         eval_failed=np.concatenate([fl for _, _, fl in log]),
-        bounds=(xl, xu),
+        bounds=bounds,
         ref_point=ref,
         settings=settings,
-        seed=seed,
+        seed=opts["seed"],
         versions=_versions(),
         date=utc_now(),
         interrupted=interrupted,
