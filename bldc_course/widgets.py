@@ -780,10 +780,13 @@ __all__ += ["TuningDashboard", "MOTORS", "READINGS", "find_front"]
 #: paper's motor, and the same motor with a sinusoidal back-EMF, as in lecture 5).
 MOTORS = {"trapezoidal": {}, "sinusoidal": {"emf_shape": "sinusoidal"}}
 
-#: The torque readings the dashboard can report as f2 (name -> label). The hook for the
-#: selectable readings of ClosedLoop (``objective=...``): when the simulator offers more,
-#: they go here and into :meth:`TuningDashboard.setting`, and a menu offers them.
-READINGS = {"thd": "f2 = torque distortion (-)"}
+#: The torque readings the dashboard offers as f2 (name -> menu label): those of
+#: :data:`bldc_course.objectives.READINGS`, passed to ClosedLoop as ``objective=``.
+READINGS = {
+    "band": "f2: band split at 50 Hz (-)",
+    "hold": "f2: ripple in the holds, 5 mN m load (N m)",
+    "harmonic": "f2: 6th harmonic while cruising (N m)",
+}
 
 
 def find_front(results, evaluator_description):
@@ -836,9 +839,11 @@ class TuningDashboard:
     Built from :class:`PositionPIDPanel` (its sliders, front menu, readout and figure of
     position, torque and the candidate on the front) with a scheme and a motor menu, the
     speed PI's two sliders, a text box for each of the five gains, and the rotor speed.
-    The front is the saved run (under ``results``) tuned on the chosen scheme and motor
-    with the lectures' speed PI (:func:`find_front`); with another speed PI on the sliders
-    the candidate is still drawn on it, and the readout says it is not like for like.
+    The front is the saved run (under ``results``) tuned on the chosen scheme, motor and
+    torque reading with the lectures' speed PI (:func:`find_front`), else one tuned when
+    the setting is first chosen (``tune_missing``; 1-3 s); with another speed PI on the
+    sliders the candidate is still drawn on it, and the readout says it is not like for
+    like.
     A value typed into a text box is checked: a bad one shows one line in
     :attr:`message` and changes nothing. ``make app`` serves it with Voila.
 
@@ -856,6 +861,9 @@ class TuningDashboard:
     trajectory : Trajectory, optional
         Default :func:`~bldc_course.simulate.default_trajectory` (the lectures' and the
         saved runs'; another one finds no front).
+    tune_missing : bool
+        Tune a front (NSGA-II 10 x 30, seed 0, in memory) for a setting without a saved
+        one; False: draw the candidate alone.
 
     Attributes
     ----------
@@ -863,6 +871,8 @@ class TuningDashboard:
         The position PID, its readout (``panel.status``) and its figure.
     scheme, motor : ipywidgets.ToggleButtons
         The menus.
+    reading_menu : ipywidgets.Dropdown
+        The torque reading f2 stands for (:data:`READINGS`).
     speed_sliders : dict
         ``{"kp", "ki"}`` -> ``ipywidgets.FloatLogSlider`` of the speed PI.
     boxes : dict
@@ -879,8 +889,8 @@ class TuningDashboard:
 
     _UNITS = {"kp": "1/s", "ki": "1/s^2", "kd": "-"}
 
-    def __init__(self, results=None, *, scheme="six-step", motor="trapezoidal", reading="thd",
-                 trajectory=None):  # fmt: skip
+    def __init__(self, results=None, *, scheme="six-step", motor="trapezoidal", reading="band",
+                 trajectory=None, tune_missing=True):  # fmt: skip
         from pathlib import Path
 
         from .checks import check_scheme
@@ -894,6 +904,7 @@ class TuningDashboard:
             results = Path(__file__).resolve().parents[1] / "notebooks" / "results"
         self.results = Path(results)
         self.reading = reading
+        self.tune_missing = bool(tune_missing)
         self.trajectory = trajectory
         self.front_folder = None
         self._fronts = {}
@@ -903,6 +914,10 @@ class TuningDashboard:
         self.motor = widgets.ToggleButtons(
             options=[(f"{k} EMF", k) for k in MOTORS], value=motor, description="motor"
         )
+        self.reading_menu = widgets.Dropdown(
+            options=[(label, k) for k, label in READINGS.items()], value=reading,
+            description="torque", layout=widgets.Layout(width="26em"),
+        ).add_class("bldc-reading")  # fmt: skip
         self.speed_sliders = {
             name: widgets.FloatLogSlider(
                 base=10.0,
@@ -935,13 +950,14 @@ class TuningDashboard:
         self._set_front(scheme, motor, gains=None)
         self.scheme.observe(self._on_setting, names="value")
         self.motor.observe(self._on_setting, names="value")
+        self.reading_menu.observe(self._on_setting, names="value")
         for s in self.speed_sliders.values():
             s.observe(self._on_speed, names="value")
         for name, box in self.boxes.items():
             box.observe(lambda ch, name=name: self._on_box(name, ch["new"]), names="value")
         p = self.panel
         self.widget = widgets.VBox([
-            widgets.HBox([self.scheme, self.motor]),
+            widgets.HBox([self.scheme, self.motor]), self.reading_menu,
             self.front_info,
             widgets.HTML("<b>position PID</b>"), p.solution, widgets.HBox(list(p.sliders.values())),
             widgets.HTML("<b>speed PI</b>"), widgets.HBox(list(self.speed_sliders.values())),
@@ -991,6 +1007,8 @@ class TuningDashboard:
             kw["speed_gains"] = [float(v) for v in spd]
         if self.trajectory is not None:
             kw["trajectory"] = self.trajectory
+        if self.reading != "band":
+            kw["objective"] = self.reading
         return kw
 
     def _reset_speed(self, scheme, motor):
@@ -1015,12 +1033,21 @@ class TuningDashboard:
         return self.setting(scheme, motor)
 
     def _front(self, scheme, motor):
-        from .tuning import make_evaluator
+        """The front of a setting: a saved run tuned on it, else (``tune_missing``) one
+        tuned now as the lectures tune it (NSGA-II 10 x 30, seed 0; kept in memory)."""
+        from .defaults import default_position_bounds
+        from .tuning import make_evaluator, tune
 
-        key = (scheme, motor)
+        key = (scheme, motor, self.reading)
         if key not in self._fronts:
-            desc = make_evaluator(scheme, **self.setting(scheme, motor)).description
-            self._fronts[key] = find_front(self.results, desc)
+            kw = self.setting(scheme, motor)
+            evaluator = make_evaluator(scheme, **kw)
+            found = find_front(self.results, evaluator.description)
+            if found[0] is None and self.tune_missing:
+                bounds = default_position_bounds(scheme, motor=kw.get("motor"))
+                found = (tune(evaluator, bounds, pop_size=10, n_gen=30, seed=0,
+                              progress=False), None)  # fmt: skip
+            self._fronts[key] = found
         return self._fronts[key]
 
     def _set_front(self, scheme, motor, gains):
@@ -1029,10 +1056,15 @@ class TuningDashboard:
         label = f"{scheme}, {motor} EMF"
         if run is None:
             self.front_info.value = (
-                f"No saved front for {label} under {self.results} (lectures 4 and 5 save "
-                "them: <code>make course</code>); the candidate is drawn alone."
+                f"No saved front for {label} under {self.results} (<code>python -m "
+                "bldc_course tune --out DIR</code> saves one); the candidate is drawn alone."
             )
             gains = self.panel.gains if gains is None and self.panel.result else gains
+        elif folder is None:
+            self.front_info.value = (
+                f"Front: tuned now for {label} (NSGA-II, 10 x 30 generations, seed 0, "
+                f"{len(run.F)} points, as lecture 6 tunes it; not saved)"
+            )
         else:
             self.front_info.value = (
                 f"Front: <code>{folder.name}</code> (NSGA-II, {run.settings['pop_size']} x "
@@ -1061,6 +1093,7 @@ class TuningDashboard:
 
     def _on_setting(self, change):
         scheme, motor = self.scheme.value, self.motor.value
+        self.reading = self.reading_menu.value
         self._say()
 
         def act():

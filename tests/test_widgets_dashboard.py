@@ -28,7 +28,7 @@ def results(tmp_path_factory):
 
 @pytest.fixture()
 def dash(results):
-    return TuningDashboard(results[0])
+    return TuningDashboard(results[0], tune_missing=False)
 
 
 def test_find_front_matches_the_evaluator_text_and_skips_what_does_not_load(results):
@@ -98,6 +98,24 @@ def test_scheme_and_motor_without_a_saved_front(dash):
     dash.motor.value = "sinusoidal"
     assert dash.panel.result.settings["motor"]["emf_shape"] == "sinusoidal"
     assert dash.message.value == ""
+
+
+def test_a_setting_without_a_saved_front_gets_one_tuned_in_memory(results, tmp_path):
+    dash = TuningDashboard(tmp_path, tune_missing=True)  # an empty results folder
+    assert "tuned now" in dash.front_info.value and dash.front_folder is None
+    run = dash.panel.run
+    assert len(run.F) >= 1 and run.settings["pop_size"] == 10 and run.settings["n_gen"] == 30
+    assert list(tmp_path.iterdir()) == [], "the tuned front is not written anywhere"
+
+
+def test_the_torque_reading_menu_changes_what_f2_measures(dash):
+    f2_band = dash.panel.result.objectives["thd"]
+    dash.reading_menu.value = "hold"
+    assert dash.reading == "hold" and dash.message.value == ""
+    assert "No saved front" in dash.front_info.value  # the saved run is a band-reading run
+    f2_hold = dash.panel.result.objectives["thd"]
+    assert f2_hold != f2_band
+    assert 1e-6 < float(np.squeeze(f2_hold)) < 1e-2, "a hold ripple in N m (a few tenths of mN m)"
 
 
 def test_bad_arguments():
