@@ -17,7 +17,7 @@ Jobs (1 s of simulated time at 20 kHz PWM unless said otherwise):
   and with the other core kept busy by a spinning process;
 * the first run's compilation: import and one closed loop of each scheme with an empty
   numba cache, in a fresh interpreter;
-* lecture 3's speed-PI panel: the redraw after a slider move (ms, median and 90th
+* lecture 4's speed-PI panel: the redraw after a slider move (ms, median and 90th
   percentile over ``BENCH_REDRAW_MOVES`` moves, split as the panel's ``timing`` has it);
 * the tuning dashboard (``make app``) in a browser: from a key press on a slider handle to
   the new figure in the page (ms, median and 90th percentile over ``BENCH_REDRAW_MOVES``
@@ -264,7 +264,7 @@ def bench_compile(results):
 
 
 def bench_widget_redraw(results, moves=REDRAW_MOVES):
-    """Lecture 3's speed-PI panel (six-step, the shipped gains as its preset): ``moves``
+    """Lecture 4's speed-PI panel (six-step, the shipped gains as its preset): ``moves``
     programmatic slider moves (``set_gains``, kp by factors 1/1.5 to 1.5), each one
     simulation of the 60 ms stage-1 scenario on the switching model, the linear loop's
     margins and prediction, and the figure.  Median and 90th percentile (ms) of the

@@ -227,7 +227,7 @@ def _parser():
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     d = sub.add_parser(
         "design",
-        help="refine the stage-1 speed PIs as lecture 3 does and compare them with the shipped "
+        help="refine the stage-1 speed PIs as lecture 4 does and compare them with the shipped "
         "defaults.json; --write stores them (a few seconds, plus a first compilation)",
     )
     d.add_argument("--write", action="store_true", help="write the refined gains to the file")

@@ -2,7 +2,7 @@
 
 :func:`default_gains` is what every closed-loop simulation, the tuning and the widgets use
 when no gains are given: the speed PI from ``bldc_course/defaults.json`` (the stage-1
-refinement of lecture 3, for the default motor and drive), else the linear design of
+refinement of lecture 4, for the default motor and drive), else the linear design of
 :mod:`bldc_course.design`; FOC's current PIs always from the linear design; the position
 PID's derivative filter from the speed loop in use.  The file is written only by an
 explicit command, ``python -m bldc_course design --write`` (:func:`save_speed_defaults`
@@ -163,7 +163,7 @@ DEFAULTS_RTOL = 1e-4
 
 #: How the shipped gains were made: stored as each entry's ``source``.
 DEFAULTS_SOURCE = (
-    "lecture 3: linear design (PM 60 deg) refined by refine_speed_pi (grid + Nelder-Mead) on "
+    "lecture 4: linear design (PM 60 deg) refined by refine_speed_pi (grid + Nelder-Mead) on "
     "the switching simulation, stage-1 scenario, PM >= 45 deg, GM >= 6 dB"
 )
 
@@ -232,7 +232,7 @@ def save_speed_defaults(
     gains: dict,
     path=None,
     *,
-    source: str = "lecture 3: speed PI refined on the switching simulation",
+    source: str = "lecture 4: speed PI refined on the switching simulation",
     overwrite: bool = False,
     rtol: float = 1e-12,
 ) -> dict:

@@ -68,10 +68,10 @@ __all__ = [
 #: the reference for speeds above ``50 * 2 pi / (6 p) = 7.5 rad/s``; below that speed
 #: the commutation ripple is slow enough to count as demanded torque. The cutoff is a
 #: choice, not a property of the loop: the tuned position loops cross over at tens to
-#: hundreds of Hz (lecture 4's search box reaches a third of the speed loop's bandwidth,
+#: hundreds of Hz (lecture 6's search box reaches a third of the speed loop's bandwidth,
 #: about 370 Hz for six-step), and the acceleration and braking pulses of their moves,
 #: about a millisecond each, put most of their energy between 50 Hz and 1 kHz, above
-#: the cutoff. Lecture 4 shows that this motion torque, not ripple, dominates f2.
+#: the cutoff. Lecture 6 shows that this motion torque, not ripple, dominates f2.
 F_CUT_DEFAULT = 50.0
 
 #: Penalty for f1 of a failed candidate (rad s). A position error cannot grow faster than
@@ -765,7 +765,7 @@ def torque_band_energies(x, sq, fs, edges):
     hides the factor sinc^2(f/fs) of each slow component, so the lowest band is divided by
     it and that part is taken back from the in-bin energy, and the bands add up to the
     exact AC energy.  With ``edges = [0, f_cut, fs/2]``, sqrt(sum of the bands above the
-    first / the first) is ``torque_distortion(x, fs, f_cut, sq)`` (lecture 4 checks it).
+    first / the first) is ``torque_distortion(x, fs, f_cut, sq)`` (lecture 6 checks it).
 
     Parameters
     ----------

@@ -142,7 +142,7 @@ def _legends(*axes):
 
 
 # --------------------------------------------------------------------------------------
-# the position PID against a Pareto front (lectures 4 and 5)
+# the position PID against a Pareto front (lectures 6 and 7)
 # --------------------------------------------------------------------------------------
 __all__ += ["PositionPIDPanel", "position_pid_panel"]
 
@@ -478,7 +478,7 @@ def position_pid_panel(scheme="six-step", run=None, **kwargs):
 
 
 # --------------------------------------------------------------------------------------
-# the speed PI (lecture 3)
+# the speed PI (lecture 4)
 # --------------------------------------------------------------------------------------
 __all__ += ["SpeedPIPanel", "speed_pi_panel"]
 
@@ -777,7 +777,7 @@ def speed_pi_panel(scheme="six-step", gains=None, **kwargs):
 __all__ += ["TuningDashboard", "MOTORS", "READINGS", "find_front"]
 
 #: The motor variants of the dashboard: label -> ``MotorPars`` field changes (the
-#: paper's motor, and the same motor with a sinusoidal back-EMF, as in lecture 5).
+#: paper's motor, and the same motor with a sinusoidal back-EMF, as in lecture 7).
 MOTORS = {"trapezoidal": {}, "sinusoidal": {"emf_shape": "sinusoidal"}}
 
 #: The torque readings the dashboard offers as f2 (name -> menu label): those of

@@ -1,11 +1,10 @@
 """Every lecture notebook is a test: it runs top to bottom, its assert cells included.
 
 Heavy cells are shrunk by ``BLDC_COURSE_TEST=1`` (see ``bldc_course._notebooks``). The
-claims about converged NSGA-II fronts (and lecture 3's refined gains against the shipped
+claims about converged NSGA-II fronts (and lecture 4's refined gains against the shipped
 defaults) are asserted only in a full run (``if not QUICK``): the notebooks that hold such
-claims run a second time in full, as ``make course`` runs them (saved runs under
-``notebooks/results`` are loaded when the model still reproduces them, otherwise tuned
-again, about half a second each).
+claims run a second time in full, as ``make course`` runs them (each NSGA-II run of the
+paper's budget takes one to three seconds, so the lectures tune their fronts live).
 
 Running the notebooks must leave the checkout as it found it: they write only under
 git-ignored folders. The last test compares ``git status`` (and the content of every file

@@ -1,4 +1,4 @@
-"""The tuning figures of lectures 4 and 5: fronts, hypervolume, responses, spectra."""
+"""The tuning figures of lectures 5 to 8: fronts, hypervolume, responses, spectra."""
 
 import matplotlib
 

@@ -286,7 +286,7 @@ def test_refine_speed_defaults_uses_the_shipped_settings(monkeypatch):
     monkeypatch.setattr(s1, "refine_speed_pi", fake)
     out = s1.refine_speed_defaults(progress=lines.append)
     assert calls == [("six-step", s1.DESIGN_REFINEMENT), ("foc", s1.DESIGN_REFINEMENT)]
-    assert s1.DESIGN_REFINEMENT == {"grid_points": 7, "maxiter": 80}  # what lecture 3 says
+    assert s1.DESIGN_REFINEMENT == {"grid_points": 7, "maxiter": 80}  # what lecture 4 says
     assert set(out) == {"six-step", "foc"} and len(lines) == 4
     assert "7 x 7 grid" in lines[0] and "3 simulations" in lines[1]
 

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from bldc_course import design, stage1, widgets
 
 # --------------------------------------------------------------------------------------
-# the speed PI (lecture 3)
+# the speed PI (lecture 4)
 # --------------------------------------------------------------------------------------
 SHORT = stage1.SpeedScenario(steps=((0.001, 30.0), (0.008, 50.0)), load_time=0.005,
                              load_torque=0.02, duration=0.014)  # fmt: skip

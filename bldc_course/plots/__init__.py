@@ -29,7 +29,7 @@ energy_bars         energy drawn from the DC link against where it went.
 euler_vs_zoh        forward Euler against the exact (ZOH) discretisation: accuracy, stability.
 statespace_states   states of :func:`~bldc_course.statespace.simulate_statespace` runs.
 bode, poles, ...    linear models and the speed loop (lectures 3 and 4): see ``speed_loop``.
-pareto_front, ...   fronts, hypervolume, chosen solutions (lectures 4 and 5): see ``fronts``.
+pareto_front, ...   fronts, hypervolume, chosen solutions (lectures 5 to 8): see ``fronts``.
 """
 
 from . import fronts, motor, speed_loop
