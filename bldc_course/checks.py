@@ -12,6 +12,7 @@ import numpy as np
 
 __all__ = [
     "ParameterError", "SCHEMES", "check_real", "check_int", "check_samples", "check_scheme",
+    "check_positive", "check_signal",
 ]  # fmt: skip
 
 
@@ -99,3 +100,47 @@ def check_scheme(scheme):
     """``scheme``: one of :data:`SCHEMES`."""
     if scheme not in SCHEMES:
         raise ParameterError(f"scheme = {scheme!r}: allowed are {', '.join(SCHEMES)}")
+
+
+def check_positive(name, value):
+    """Refuse a value that is not a finite real number > 0; return it as float.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    value : object
+        The value to check.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} = {value!r}: must be a real number")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
+    return v
+
+
+def check_signal(name, x, n=None, finite=True):
+    """Return ``x`` as a float array of 1 or 2 dimensions (rows = candidates).
+
+    Parameters
+    ----------
+    name : str
+        The signal's name, for the message.
+    x : array_like
+        Samples (1-D), or candidates x samples (2-D).
+    n : int, optional
+        The number of samples per row it must have.
+    finite : bool
+        Refuse NaN and inf.
+    """
+    a = np.asarray(x, dtype=float)
+    if a.ndim not in (1, 2):
+        raise ValueError(
+            f"{name} has shape {a.shape}: must be 1-D (samples) or 2-D (candidates x samples)"
+        )
+    if n is not None and a.shape[-1] != n:
+        raise ValueError(f"{name} has {a.shape[-1]} samples per row: must have {n} (as t)")
+    if finite and not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or inf: all samples must be finite")
+    return a

@@ -102,7 +102,7 @@ def _finite_or_none(x):
 
 def _reading_options(parser):
     """``--objective READING`` and ``--reference KIND`` (closed loop and tune)."""
-    from .objectives import READINGS
+    from .readings import READINGS
     from .trajectory import REFERENCES
 
     names = ", ".join(f"{r.name}[:{r.param} ({r.param_unit}), default {r.default:g}]"

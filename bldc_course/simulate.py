@@ -22,6 +22,7 @@ from . import control as ctl
 from . import guards
 from . import kernel as K
 from . import objectives as obj
+from . import readings as rd
 from .checks import check_real
 from .defaults import default_gains
 from .params import DrivePars, MotorPars, ParameterError, SimCfg
@@ -115,11 +116,11 @@ class LoopCfg:
 
 
 def _reading(objective, f_cut):
-    """The reading of f2 (``objectives.READINGS``) and its parameter; ``f_cut`` is the
+    """The reading of f2 (``readings.READINGS``) and its parameter; ``f_cut`` is the
     band reading's cutoff (Hz), kept as its own keyword."""
-    spec = obj.READING_DEFAULT if objective is None else objective
+    spec = rd.READING_DEFAULT if objective is None else objective
     try:
-        reading, value = obj.parse_reading(spec)
+        reading, value = rd.parse_reading(spec)
         if f_cut is not None:
             if reading.name != "band" or ":" in spec:
                 raise ValueError(
@@ -535,11 +536,11 @@ class ClosedLoop(_Prepared):
             # the reference the controller used at each output sample (its control instant)
             k = np.minimum(np.floor(np.arange(self.n_out) * dt_out / T + 1e-9).astype(int),
                            self.n_per - 1)  # fmt: skip
-            if not obj.hold_mask(self.ref[k]).any():
+            if not rd.hold_mask(self.ref[k]).any():
                 raise ParameterError("objective hold: the reference has no hold to measure in")
         elif name == "harmonic":
             w = getattr(self.trajectory, "v_max", None) or loop.w_max
-            self._w_cruise = obj.CRUISE_FRACTION * float(w)
+            self._w_cruise = rd.CRUISE_FRACTION * float(w)
 
     def _f2(self, out):
         """f2 of a batch's samples under the prepared reading (rows: candidates)."""
@@ -547,10 +548,10 @@ class ClosedLoop(_Prepared):
         if name == "band":
             return obj.f2_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:], self._fs, self._k_cut)
         if name == "hold":  # the holds of the reference the run records (as hold_error's)
-            return obj.hold_ripple_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:],
-                                        obj.hold_mask(out[0, K.CH_REF]))  # fmt: skip
+            return rd.hold_ripple_rows(out[:, K.CH_TEM, 1:], out[:, K.CH_TE2, 1:],
+                                        rd.hold_mask(out[0, K.CH_REF]))  # fmt: skip
         th = np.ascontiguousarray(out[:, K.CH_TH])
-        return obj.harmonic_ripple_rows(
+        return rd.harmonic_ripple_rows(
             np.ascontiguousarray(out[:, K.CH_TEM, 1:]), th, 1.0 / self._fs,
             float(self.motor.p * int(self.reading_param)),
             np.full(th.shape[0], self._w_cruise),
@@ -779,7 +780,7 @@ def simulate(
     f_cut : float, optional
         Cutoff of the torque objective (Hz); default ``objectives.F_CUT_DEFAULT``.
     objective : str, optional
-        The reading of f2, ``"name"`` or ``"name:value"`` (``objectives.READINGS``):
+        The reading of f2, ``"name"`` or ``"name:value"`` (``readings.READINGS``):
         ``"band"`` (default; the band split at ``f_cut``, e.g. ``"band:100"``), ``"hold"``
         (torque ripple in the holds, N m, under a load added to ``load_torque``, default
         ``"hold:0.005"``), ``"harmonic"`` (RMS of harmonic ``order`` of the electrical

@@ -92,7 +92,7 @@ _KEYS = {
     "name": "a label for the table's study column (str)",
     "seeds": "NSGA-II seeds, whole numbers >= 0",
     "schemes": "'six-step' and/or 'foc'",
-    "readings": "readings of f2, 'name' or 'name:value' (objectives.READINGS)",
+    "readings": "readings of f2, 'name' or 'name:value' (readings.READINGS)",
     "references": "'steps' and/or 'smooth'",
     "variations": "motor variations, objects of factors on R, Ls, ke, J, B ({} is nominal)",
     "budgets": "NSGA-II budgets, [pop >= 4, gen >= 1] pairs",
@@ -140,7 +140,7 @@ def check_spec(spec):
     ParameterError
         One line naming the key, the value and what is allowed.
     """
-    from .objectives import parse_reading
+    from .readings import parse_reading
     from .trajectory import REFERENCES
 
     if not isinstance(spec, dict):

@@ -387,7 +387,7 @@ def make_evaluator(scheme="six-step", **simulate_kwargs):
         Passed on to :class:`~bldc_course.simulate.ClosedLoop` unchanged (motor, drive,
         trajectory, duration, ...); among them ``objective``, the reading of f2
         (``"band"``, ``"band:100"``, ``"hold:0.005"``, ``"harmonic:6"``:
-        :data:`bldc_course.objectives.READINGS`), and ``reference``, the kind of the
+        :data:`bldc_course.readings.READINGS`), and ``reference``, the kind of the
         default trajectory (``"steps"`` or ``"smooth"``).
 
     Returns

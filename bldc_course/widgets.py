@@ -781,7 +781,7 @@ __all__ += ["TuningDashboard", "MOTORS", "READINGS", "find_front"]
 MOTORS = {"trapezoidal": {}, "sinusoidal": {"emf_shape": "sinusoidal"}}
 
 #: The torque readings the dashboard offers as f2 (name -> menu label): those of
-#: :data:`bldc_course.objectives.READINGS`, passed to ClosedLoop as ``objective=``.
+#: :data:`bldc_course.readings.READINGS`, passed to ClosedLoop as ``objective=``.
 READINGS = {
     "band": "f2: band split at 50 Hz (-)",
     "hold": "f2: ripple in the holds, 5 mN m load (N m)",

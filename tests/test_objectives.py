@@ -413,6 +413,7 @@ def test_band_energies_reproduce_torque_distortion():
 
 # --- readings of f2 (issue 19) ----------------------------------------------------------
 from bldc_course import objectives as _obj  # noqa: E402
+from bldc_course import readings as _rd  # noqa: E402
 
 
 def _bin_mean_cos(phi0, phi1):
@@ -432,9 +433,9 @@ def test_hold_ripple_of_a_sine_in_each_hold_under_different_loads():
     first_half = (np.arange(x.size) % n_hold) < 0.4 * n_hold
     x[first_half] += 0.5 * np.cos(2 * np.pi * 30 * t[first_half])
     # the bins where the reference jumps (bin 999 -> sample 1000) are not holds
-    mask = _obj.hold_mask(r)
+    mask = _rd.hold_mask(r)
     assert not mask[n_hold - 1] and mask[n_hold - 2]
-    got = _obj.hold_ripple(x, r)
+    got = _rd.hold_ripple(x, r)
     assert got == pytest.approx(0.0015 / math.sqrt(2), rel=1e-12)  # whole periods per hold
 
 
@@ -443,15 +444,15 @@ def test_hold_ripple_adds_the_ripple_inside_the_bins():
     r = np.zeros(501)
     x = np.full(500, 0.004)
     sq = x * x + 0.002**2
-    assert _obj.hold_ripple(x, r, sq) == pytest.approx(0.002, rel=1e-12)
-    assert _obj.hold_ripple(x, r) < 1e-15  # as sampled: no ripple (to rounding)
+    assert _rd.hold_ripple(x, r, sq) == pytest.approx(0.002, rel=1e-12)
+    assert _rd.hold_ripple(x, r) < 1e-15  # as sampled: no ripple (to rounding)
 
 
 def test_hold_ripple_refuses_a_reference_without_hold_and_bad_shapes():
     with pytest.raises(ValueError, match="no hold"):
-        _obj.hold_ripple(np.ones(10), np.arange(11.0))
+        _rd.hold_ripple(np.ones(10), np.arange(11.0))
     with pytest.raises(ValueError, match="bin edge"):
-        _obj.hold_ripple(np.ones(10), np.zeros(10))
+        _rd.hold_ripple(np.ones(10), np.zeros(10))
 
 
 @pytest.mark.parametrize("order, amplitude", [(6, 0.003), (1, 0.002)])
@@ -466,10 +467,10 @@ def test_harmonic_ripple_of_a_pure_sinusoid_of_the_angle(order, amplitude):
     e = p * th
     x = 0.01 + 0.003 * _bin_mean_cos(6 * e[:-1] + 0.3, 6 * e[1:] + 0.3)
     x = x + 0.002 * _bin_mean_cos(e[:-1] + 1.0, e[1:] + 1.0)
-    got = _obj.harmonic_ripple(x, th, 1 / fs, p, order)
+    got = _rd.harmonic_ripple(x, th, 1 / fs, p, order)
     assert got == pytest.approx(amplitude / math.sqrt(2), rel=1e-9)
     # the same motion backwards: the same ripple
-    assert _obj.harmonic_ripple(x, -th, 1 / fs, p, order) == pytest.approx(got, rel=1e-9)
+    assert _rd.harmonic_ripple(x, -th, 1 / fs, p, order) == pytest.approx(got, rel=1e-9)
 
 
 def test_harmonic_ripple_reads_only_the_cruise():
@@ -480,17 +481,17 @@ def test_harmonic_ripple_reads_only_the_cruise():
     x = np.concatenate([0.05 * np.sin(np.arange(999) / 7.0), np.zeros(2400)])
     e6 = 6 * p * th[999:]
     x[999:] = 0.001 * _bin_mean_cos(e6[:-1], e6[1:])
-    got = _obj.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=0.5 * w)
+    got = _rd.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=0.5 * w)
     assert got == pytest.approx(0.001 / math.sqrt(2), rel=1e-9)
     # a threshold above the speed: no cruise, so no value (NaN, which the tuning penalises)
-    assert math.isnan(_obj.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=2 * w))
+    assert math.isnan(_rd.harmonic_ripple(x, th, 1 / fs, p, 6, w_min=2 * w))
 
 
 def test_band_reading_of_a_step_train_is_the_band_energy_ratio():
     # a square torque (a train of steps) at 20 Hz, sampled at bin centres: the band split
     # at 50 Hz keeps the fundamental below and the odd harmonics above, so f2 is the
     # square wave's THD; the reading's default is that cutoff
-    reading, f_cut = _obj.parse_reading("band")
+    reading, f_cut = _rd.parse_reading("band")
     assert (reading.name, f_cut) == ("band", F_CUT_DEFAULT)
     fs, P = 20480.0, 1024
     x = np.where(phase(P, 20) < 0.5, 1.0, -1.0)
@@ -506,14 +507,14 @@ def test_band_reading_of_a_step_train_is_the_band_energy_ratio():
 )  # fmt: skip
 def test_parse_reading_refuses_in_one_line(spec, match):
     with pytest.raises(ValueError, match=match) as err:
-        _obj.parse_reading(spec)
+        _rd.parse_reading(spec)
     assert "\n" not in str(err.value)
 
 
 def test_readings_table_names_parameter_and_unit():
-    assert set(_obj.READINGS) == {"band", "hold", "harmonic"}
-    assert _obj.READINGS[_obj.READING_DEFAULT].name == "band"
-    r, v = _obj.parse_reading("hold:0.002")
+    assert set(_rd.READINGS) == {"band", "hold", "harmonic"}
+    assert _rd.READINGS[_rd.READING_DEFAULT].name == "band"
+    r, v = _rd.parse_reading("hold:0.002")
     assert (r.unit, v, r.label(v)) == ("N m", 0.002, "hold:0.002")
 
 
@@ -541,13 +542,13 @@ def test_closed_loop_hold_and_harmonic_readings_are_their_functions():
     g = [300.0, 1000.0, 0.0]
     hold = ClosedLoop("foc", seed=1, objective="hold:0.004").run(g)
     s = hold.series
-    want = _obj.hold_ripple(s["torque_mean"][1:], s["theta_ref"], s["torque_sq_mean"][1:])
+    want = _rd.hold_ripple(s["torque_mean"][1:], s["theta_ref"], s["torque_sq_mean"][1:])
     assert hold.objectives["thd"] == pytest.approx(want, rel=1e-12)
     # the reading ran under its load: the mean torque holds it
     assert s["torque_mean"][-1000:].mean() == pytest.approx(0.004, rel=0.05)
     harm = ClosedLoop("six-step", seed=1, objective="harmonic").run(g)
     s = harm.series
-    want = _obj.harmonic_ripple(s["torque_mean"][1:], s["theta_m"], 1e-4, 7, 6, w_min=90.0)
+    want = _rd.harmonic_ripple(s["torque_mean"][1:], s["theta_m"], 1e-4, 7, 6, w_min=90.0)
     assert harm.objectives["thd"] == pytest.approx(want, rel=1e-12)
     assert harm.settings["objective"] == "harmonic:6" and harm.settings["objective_unit"] == "N m"
 
