@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 # JupyterLab refuses to start as root unless told.
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all lab course test lint bench notebooks clean help
+.PHONY: all lab course test lint bench notebooks clean help student grade
 all: help
 
 help:
@@ -15,6 +15,8 @@ help:
 	@echo "make course  run every notebook headless, write HTML under build/"
 	@echo "make test    lint (ruff) and the whole test suite, notebooks included"
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
+	@echo "make student student notebooks (solutions stripped) and autograders under build/"
+	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +41,13 @@ lint: $(STAMP)
 
 test: lint
 	$(PY) -m pytest tests
+
+student: $(STAMP)
+	$(PY) -m bldc_course._exercises student --out build
+
+grade: $(STAMP)
+	@test -n "$(SUBMISSIONS)" || { echo "usage: make grade SUBMISSIONS=dir" >&2; exit 2; }
+	$(PY) -m bldc_course._exercises grade "$(SUBMISSIONS)" --csv build/grades.csv
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py --readme

@@ -1,0 +1,299 @@
+"""The graded exercises: well-formed, solutions pass, mistakes fail, the grader scores them.
+
+For every lecture with questions: the questions are well formed (unique ``lNN_`` names,
+one solution cell, test cells, points, recorded mistakes); ONE quick run of the lecture in
+which, at each question, every recorded mistake replaces the solution and fails the test
+cells, then the solution passes them; the student edition shows no solution line.
+
+The grading itself (student edition scores zero on every exercise, a folder of three
+notebooks gives the expected table) runs on the small fixture lecture of
+``tests/exercises/fixture`` only, so that it does not depend on which lectures have landed.
+"""
+
+import csv
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from bldc_course import _exercises as E
+from bldc_course._notebooks import execute, notebook_sources
+
+FIXTURE = Path(__file__).parent / "exercises" / "fixture" / "00_fixture.py"
+SOURCES = notebook_sources()
+WITH_QUESTIONS = [s for s in SOURCES if E.questions(s)]
+IDS = [s.stem for s in WITH_QUESTIONS]
+
+
+def problems(source, mistakes):
+    """What is wrong with the questions of one lecture (an empty list when nothing is)."""
+    nn = source.name[:2]
+    out = []
+    qs = E.questions(source)
+    names = [q.name for q in qs]
+    for q in qs:
+        if not re.fullmatch(rf"l{nn}_[a-z0-9_]+", q.name):
+            out.append(f"{q.name}: a name is l{nn}_snake_case in {source.name}")
+        if len(q.solutions) != 1:
+            out.append(f"{q.name}: {len(q.solutions)} solution cells, one is allowed")
+        if not q.tests:
+            out.append(f"{q.name}: no test cell")
+        p = q.points
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not p > 0:
+            out.append(f"{q.name}: points {p!r}, a number > 0 is needed")
+        if not mistakes.get(q.name):
+            out.append(f"{q.name}: no recorded mistake")
+    out += [f"{n}: two questions of that name" for n in sorted(set(names)) if names.count(n) > 1]
+    out += [f"{n}: a mistake for an unknown question" for n in mistakes if n not in names]
+    return out
+
+
+def run_with_mistakes(source, mistakes, tmp_path, timeout=600):
+    """Run the lecture once; before each solution cell run each mistake with the test cells.
+
+    Returns ``(outcomes, printed)``: ``outcomes[(name, k)]`` is the error the k-th mistake
+    raised in the solution or the test cells (None: it passed them all), ``printed`` what
+    the test cells printed after the solution (stdout, a displayed value).  A failing
+    solution, or a test cell failing after it, raises ``CellExecutionError``.
+    """
+    nb = E._read(source)
+    qs = E.questions(source, nb)
+    cells = [
+        nbformat.v4.new_code_cell(
+            f"import os\nos.chdir({str(source.parent)!r})\n_bldc_outcomes = []\n"
+            "def _bldc_try(code, tests):\n"
+            "    try:\n"
+            "        for c in [code, *tests]:\n"
+            "            exec(compile(c, '<exercise check>', 'exec'), globals())\n"
+            "    except Exception as e:\n"
+            "        return f'{type(e).__name__}: {e}'\n"
+        )
+    ]
+    checks = []  # indices of the solutions' test cells in the run
+    for i, cell in enumerate(nb.cells):
+        for q in qs:
+            if i in q.solutions:
+                tests = [nb.cells[t].source for t in q.tests]
+                for k, m in enumerate(mistakes.get(q.name, [])):
+                    cells.append(nbformat.v4.new_code_cell(
+                        f"_bldc_outcomes.append(({q.name!r}, {k}, _bldc_try({m!r}, {tests!r})))"
+                    ))  # fmt: skip
+            if i in q.tests:
+                checks.append(len(cells))
+        cells.append(cell)
+    cells.append(nbformat.v4.new_code_cell("import json\nprint(json.dumps(_bldc_outcomes))"))
+    nb.cells = cells
+    run = tmp_path / f"{source.stem}.ipynb"
+    nbformat.write(nb, run)
+    done = execute(run, quick=True, timeout=timeout)
+    last = "".join(o.get("text", "") for o in done.cells[-1].outputs)
+    outcomes = {(n, k): err for n, k, err in json.loads(last)}
+    outputs = {
+        i: o for i in checks for o in done.cells[i].outputs if o.output_type != "display_data"
+    }
+    return outcomes, outputs
+
+
+def fill(student, answers):
+    """A copy of a student notebook with the answer cells of ``answers`` (name: code) filled."""
+    nb = nbformat.from_dict(json.loads(json.dumps(student)))
+    answer = None
+    for cell in nb.cells:
+        if "otter_answer_cell" in cell.metadata.get("tags", []):
+            answer = cell
+        m = re.fullmatch(r'grader\.check\("(\w+)"\)', cell.source.strip())
+        if m and answer is not None and m.group(1) in answers:
+            answer.source = answers[m.group(1)]
+    return nb
+
+
+def solution_code(source, name):
+    nb = E._read(source)
+    (q,) = [q for q in E.questions(source, nb) if q.name == name]
+    return nb.cells[q.solutions[0]].source
+
+
+# -- the real lectures ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("source", WITH_QUESTIONS, ids=IDS)
+def test_lecture_questions_are_well_formed(source):
+    assert not problems(source, E.load_mistakes(source))
+    assert len(E.questions(source)) >= 2, "a lecture with exercises has at least two"
+
+
+def test_question_names_are_unique_across_the_course():
+    names = [q.name for s in SOURCES for q in E.questions(s)]
+    assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)
+
+
+def test_every_mistakes_file_belongs_to_a_lecture():
+    lectures = {s.name[:2]: s for s in SOURCES}
+    for f in sorted(E.MISTAKES_DIR.glob("mistakes_*.py")):
+        nn = f.stem.removeprefix("mistakes_")
+        assert nn in lectures, f"{f.name}: no lecture notebooks/{nn}_*.py"
+        names = {q.name for q in E.questions(lectures[nn])}
+        unknown = set(E.load_mistakes(lectures[nn])) - names
+        assert not unknown, f"{f.name} names questions lecture {nn} does not have: {unknown}"
+
+
+@pytest.mark.xfail(strict=False, reason="lectures not yet converted")
+def test_every_lecture_has_two_questions():
+    assert {s.stem: len(E.questions(s)) for s in SOURCES} == {
+        s.stem: max(2, len(E.questions(s))) for s in SOURCES
+    }
+
+
+@pytest.mark.parametrize("source", WITH_QUESTIONS, ids=IDS)
+def test_mistakes_fail_and_solutions_pass(source, tmp_path):
+    outcomes, outputs = run_with_mistakes(source, E.load_mistakes(source), tmp_path)
+    passed = [key for key, err in outcomes.items() if err is None]
+    assert not passed, f"mistakes (question, index) that pass the checks: {passed}"
+    assert not outputs, f"test cells print (otter's doctest then fails): {outputs}"
+
+
+@pytest.mark.parametrize("source", WITH_QUESTIONS, ids=IDS)
+def test_student_edition_shows_no_solution(source, tmp_path):
+    assert E.build(tmp_path, [source]) == [source.stem]
+    assert [p.name for p in (tmp_path / "student").iterdir()] == [source.stem + ".ipynb"]
+    _assert_stripped(source, tmp_path / "student" / (source.stem + ".ipynb"))
+
+
+def _assert_stripped(source, student):
+    text = student.read_text(encoding="utf-8")
+    lines = E.solution_lines(source)
+    assert lines, "no solution line to look for"
+    cells = nbformat.reads(text, as_version=4).cells
+    for line in lines:
+        assert not any(line in c.source for c in cells), f"solution line shown: {line}"
+    names = [q.name for q in E.questions(source)]
+    checks = [c.source for c in cells if c.source.startswith("grader.check(")]
+    assert checks == [f'grader.check("{n}")' for n in names]
+    assert sorted(nbformat.reads(text, as_version=4).metadata.otter.tests) == sorted(names)
+
+
+# -- the machinery, on the fixture lecture --------------------------------------------------
+
+
+def test_fixture_questions_are_found_and_well_formed():
+    qs = E.questions(FIXTURE)
+    assert [(q.name, q.points, len(q.solutions), len(q.tests)) for q in qs] == [
+        ("l00_back_emf", 1, 1, 1),
+        ("l00_loaded_speed", 2, 1, 2),
+    ]
+    assert not problems(FIXTURE, E.load_mistakes(FIXTURE, FIXTURE.parent))
+
+
+def test_problems_and_broken_blocks_are_reported(tmp_path):
+    src = tmp_path / "07_broken.py"
+    text = FIXTURE.read_text(encoding="utf-8")
+    src.write_text(
+        text.replace("l00_loaded_speed", "l00_back_emf").replace("points: 1", "points: 0")
+    )
+    found = problems(src, {"l00_nothing": ["x = 1"]})
+    assert any("l07_snake_case" in p for p in found)
+    assert any("points 0" in p for p in found)
+    assert any("two questions" in p for p in found)
+    assert any("no recorded mistake" in p for p in found)
+    assert any("unknown question" in p for p in found)
+    src.write_text(text.replace("# # END TESTS\n", "", 1))
+    with pytest.raises(E.ExerciseError, match="END QUESTION does not close TESTS block"):
+        E.questions(src)
+
+
+def test_run_with_mistakes_reports_a_mistake_that_passes(tmp_path):
+    mistakes = E.load_mistakes(FIXTURE, FIXTURE.parent)
+    solution = solution_code(FIXTURE, "l00_back_emf")
+    mistakes["l00_back_emf"] = [*mistakes["l00_back_emf"], solution]  # not a mistake
+    outcomes, outputs = run_with_mistakes(FIXTURE, mistakes, tmp_path)
+    assert [k for k, err in outcomes.items() if err is None] == [("l00_back_emf", 2)]
+    assert "AssertionError: a line-to-line flat top" in outcomes[("l00_back_emf", 0)]
+    assert len(outcomes) == 5 and not outputs
+
+
+def test_saved_runs_are_copied_next_to_the_submission(tmp_path, monkeypatch):
+    (tmp_path / "notebooks" / "results" / "quick-run").mkdir(parents=True)
+    monkeypatch.setattr(E, "NOTEBOOK_DIR", tmp_path / "notebooks")
+    (tmp_path / "submission").mkdir()
+    monkeypatch.chdir(tmp_path / "submission")
+    E.SavedRuns("x.ipynb", {}, None).before_grading(None)
+    assert (tmp_path / "submission" / "results" / "quick-run").is_dir()
+
+
+@pytest.fixture(scope="module")
+def graded(tmp_path_factory):
+    """The fixture's student edition, and a folder of three graded notebooks (CLI)."""
+    out = tmp_path_factory.mktemp("build")
+    assert E.build(out, [FIXTURE]) == ["00_fixture"]
+    student = nbformat.read(out / "student" / "00_fixture.ipynb", as_version=4)
+    right = {n: solution_code(FIXTURE, n) for n in ("l00_back_emf", "l00_loaded_speed")}
+    wrong = {**right, "l00_back_emf": E.load_mistakes(FIXTURE, FIXTURE.parent)["l00_back_emf"][0]}
+    subs = out / "submissions"
+    subs.mkdir()
+    nbformat.write(fill(student, right), subs / "00_fixture-full.ipynb")
+    nbformat.write(student, subs / "00_fixture-empty.ipynb")
+    nbformat.write(fill(student, wrong), subs / "00_fixture-mistake.ipynb")
+    csv_file = out / "grades.csv"
+    r = subprocess.run(
+        [sys.executable, "-m", "bldc_course._exercises", "grade", str(subs),
+         "--autograder", str(out / "autograder"), "--csv", str(csv_file)],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    with open(csv_file, newline="", encoding="utf-8") as f:
+        return out, list(csv.DictReader(f))
+
+
+def test_fixture_student_edition_is_stripped(graded):
+    out, _ = graded
+    assert sorted(p.name for p in (out / "student").iterdir()) == ["00_fixture.ipynb"]
+    assert sorted(p.name for p in (out / "autograder").iterdir()) == ["00_fixture.zip"]
+    _assert_stripped(FIXTURE, out / "student" / "00_fixture.ipynb")
+    cells = nbformat.read(out / "student" / "00_fixture.ipynb", as_version=4).cells
+    answers = [c.source for c in cells if "otter_answer_cell" in c.metadata.get("tags", [])]
+    assert answers == ["my_ke = ...", "my_speed = ..."]
+
+
+def test_student_edition_scores_zero_on_every_exercise(graded):
+    _, rows = graded
+    (empty,) = [r for r in rows if r["submission"] == "00_fixture-empty.ipynb"]
+    assert {k: empty[k] for k in ("l00_back_emf", "l00_loaded_speed", "total", "max", "error")} == {
+        "l00_back_emf": "0.0", "l00_loaded_speed": "0.0", "total": "0.0", "max": "3.0", "error": ""
+    }  # fmt: skip
+
+
+def test_a_folder_of_three_notebooks_gives_the_expected_table(graded):
+    _, rows = graded
+    table = [[r[k] for k in ("submission", "lecture", "l00_back_emf", "l00_loaded_speed",
+                             "total", "max", "error")] for r in rows]  # fmt: skip
+    assert table == [
+        ["00_fixture-empty.ipynb", "00_fixture", "0.0", "0.0", "0.0", "3.0", ""],
+        ["00_fixture-full.ipynb", "00_fixture", "1.0", "2.0", "3.0", "3.0", ""],
+        ["00_fixture-mistake.ipynb", "00_fixture", "0.0", "2.0", "2.0", "3.0", ""],
+    ]
+
+
+def test_grade_refuses_a_folder_it_cannot_grade(graded, tmp_path):
+    out, _ = graded
+
+    def grade(folder):
+        ag, g = str(out / "autograder"), str(tmp_path / "g.csv")
+        cmd = [sys.executable, "-m", "bldc_course._exercises", "grade", str(folder),
+               "--autograder", ag, "--csv", g]  # fmt: skip
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+
+    (tmp_path / "subs").mkdir()
+    nbformat.write(nbformat.v4.new_notebook(), tmp_path / "subs" / "03_speed_loop.ipynb")
+    for folder, says in [
+        (tmp_path / "nowhere", "is not a folder"),
+        (out / "autograder", "no .ipynb notebook"),
+        (tmp_path / "subs", "03_speed_loop.ipynb matches no lecture"),
+    ]:
+        r = grade(folder)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and says in r.stderr
+    assert not (tmp_path / "g.csv").exists()
