@@ -318,8 +318,11 @@ def _main(argv=None):
     a = ap.parse_args(argv)
     try:
         if a.cmd == "student":
-            for name in build(Path(a.out)):
+            built = build(Path(a.out))
+            for name in built:
                 print(f"{a.out}/student/{name}.ipynb, {a.out}/autograder/{name}.zip")
+            if not built:
+                print(f"no lecture in {NOTEBOOK_DIR} has exercises yet", file=sys.stderr)
             return
         header, rows = grade(Path(a.submissions), Path(a.autograder), quick=not a.full)
     except ExerciseError as e:
