@@ -15,10 +15,12 @@ import json
 import re
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import nbformat
 import pytest
+from nbclient.exceptions import CellExecutionError
 
 from bldc_course import _exercises as E
 from bldc_course._notebooks import execute, notebook_sources
@@ -52,50 +54,68 @@ def problems(source, mistakes):
     return out
 
 
-def run_with_mistakes(source, mistakes, tmp_path, timeout=600):
-    """Run the lecture once; before each solution cell run each mistake with the test cells.
+def otter_tests(source, build_dir):
+    """The folder of otter's tests of a lecture (from its autograder, hidden ones included)."""
+    tests = build_dir / "tests" / source.stem
+    if not tests.is_dir():
+        assert E.build(build_dir, [source]) == [source.stem]
+        with zipfile.ZipFile(build_dir / "autograder" / f"{source.stem}.zip") as z:
+            z.extractall(tests, [n for n in z.namelist() if n.startswith("tests/")])
+    return tests / "tests"
 
-    Returns ``(outcomes, printed)``: ``outcomes[(name, k)]`` is the error the k-th mistake
-    raised in the solution or the test cells (None: it passed them all), ``printed`` what
-    the test cells printed after the solution (stdout, a displayed value).  A failing
-    solution, or a test cell failing after it, raises ``CellExecutionError``.
+
+HARNESS = """\
+import os
+from otter.test_files.ok_test import OKTestFile
+os.chdir({cwd!r})
+_bldc_outcomes = []
+def _bldc_grade(name, code=None):
+    if code is not None:
+        try:
+            exec(compile(code, f"<mistake for {{name}}>", "exec"), globals())
+        except Exception as e:
+            return f"{{type(e).__name__}}: {{e}}"
+    t = OKTestFile.from_file(os.path.join({tests!r}, name + ".py"))
+    t.run(globals())
+    bad = [r.message.strip().splitlines()[-1].strip() for r in t.test_case_results if not r.passed]
+    return bad[0] if bad else None
+"""
+
+
+def run_with_mistakes(source, mistakes, tests, timeout=600):
+    """Run the lecture once, quick; at each question grade each mistake, then the solution.
+
+    Before the solution cell, each mistake runs in its place and otter's tests of the
+    question (from ``tests``, as the grader runs them) are run on the notebook's namespace.
+    Returns ``outcomes[(name, k)]``: the error of the k-th mistake's first failing test
+    case (or of the mistake itself), None when it passed them all.  Then the solution and
+    the test cells run as in the lecture, and otter's tests must pass after them: if not
+    (a failing assert, a test cell that prints), ``CellExecutionError`` is raised.
     """
     nb = E._read(source)
     qs = E.questions(source, nb)
-    cells = [
-        nbformat.v4.new_code_cell(
-            f"import os\nos.chdir({str(source.parent)!r})\n_bldc_outcomes = []\n"
-            "def _bldc_try(code, tests):\n"
-            "    try:\n"
-            "        for c in [code, *tests]:\n"
-            "            exec(compile(c, '<exercise check>', 'exec'), globals())\n"
-            "    except Exception as e:\n"
-            "        return f'{type(e).__name__}: {e}'\n"
-        )
-    ]
-    checks = []  # indices of the solutions' test cells in the run
+    cells = [nbformat.v4.new_code_cell(HARNESS.format(cwd=str(source.parent), tests=str(tests)))]
     for i, cell in enumerate(nb.cells):
         for q in qs:
             if i in q.solutions:
-                tests = [nb.cells[t].source for t in q.tests]
                 for k, m in enumerate(mistakes.get(q.name, [])):
                     cells.append(nbformat.v4.new_code_cell(
-                        f"_bldc_outcomes.append(({q.name!r}, {k}, _bldc_try({m!r}, {tests!r})))"
+                        f"_bldc_outcomes.append(({q.name!r}, {k}, _bldc_grade({q.name!r}, {m!r})))"
                     ))  # fmt: skip
-            if i in q.tests:
-                checks.append(len(cells))
         cells.append(cell)
+        for q in qs:
+            if q.tests and i == q.tests[-1]:
+                cells.append(nbformat.v4.new_code_cell(
+                    f"_r = _bldc_grade({q.name!r})\n"
+                    f"assert _r is None, 'otter fails the solution of {q.name}: ' + _r"
+                ))  # fmt: skip
     cells.append(nbformat.v4.new_code_cell("import json\nprint(json.dumps(_bldc_outcomes))"))
     nb.cells = cells
-    run = tmp_path / f"{source.stem}.ipynb"
+    run = tests.parent / f"{source.stem}-mistakes.ipynb"
     nbformat.write(nb, run)
     done = execute(run, quick=True, timeout=timeout)
     last = "".join(o.get("text", "") for o in done.cells[-1].outputs)
-    outcomes = {(n, k): err for n, k, err in json.loads(last)}
-    outputs = {
-        i: o for i in checks for o in done.cells[i].outputs if o.output_type != "display_data"
-    }
-    return outcomes, outputs
+    return {(n, k): err for n, k, err in json.loads(last)}
 
 
 def fill(student, answers):
@@ -149,18 +169,19 @@ def test_every_lecture_has_two_questions():
 
 
 @pytest.mark.parametrize("source", WITH_QUESTIONS, ids=IDS)
-def test_mistakes_fail_and_solutions_pass(source, tmp_path):
-    outcomes, outputs = run_with_mistakes(source, E.load_mistakes(source), tmp_path)
+def test_mistakes_fail_and_solutions_pass(source, build_dir):
+    mistakes = E.load_mistakes(source)
+    outcomes = run_with_mistakes(source, mistakes, otter_tests(source, build_dir))
+    assert len(outcomes) == sum(len(m) for m in mistakes.values())
     passed = [key for key, err in outcomes.items() if err is None]
     assert not passed, f"mistakes (question, index) that pass the checks: {passed}"
-    assert not outputs, f"test cells print (otter's doctest then fails): {outputs}"
 
 
 @pytest.mark.parametrize("source", WITH_QUESTIONS, ids=IDS)
-def test_student_edition_shows_no_solution(source, tmp_path):
-    assert E.build(tmp_path, [source]) == [source.stem]
-    assert [p.name for p in (tmp_path / "student").iterdir()] == [source.stem + ".ipynb"]
-    _assert_stripped(source, tmp_path / "student" / (source.stem + ".ipynb"))
+def test_student_edition_shows_no_solution(source, build_dir):
+    otter_tests(source, build_dir)  # builds it
+    assert not list((build_dir / "student").glob("*.py")), "a .py source in the student edition"
+    _assert_stripped(source, build_dir / "student" / (source.stem + ".ipynb"))
 
 
 def _assert_stripped(source, student):
@@ -205,14 +226,27 @@ def test_problems_and_broken_blocks_are_reported(tmp_path):
         E.questions(src)
 
 
-def test_run_with_mistakes_reports_a_mistake_that_passes(tmp_path):
+def test_run_with_mistakes_reports_a_mistake_that_passes(build_dir):
     mistakes = E.load_mistakes(FIXTURE, FIXTURE.parent)
     solution = solution_code(FIXTURE, "l00_back_emf")
     mistakes["l00_back_emf"] = [*mistakes["l00_back_emf"], solution]  # not a mistake
-    outcomes, outputs = run_with_mistakes(FIXTURE, mistakes, tmp_path)
+    outcomes = run_with_mistakes(FIXTURE, mistakes, otter_tests(FIXTURE, build_dir))
     assert [k for k, err in outcomes.items() if err is None] == [("l00_back_emf", 2)]
-    assert "AssertionError: a line-to-line flat top" in outcomes[("l00_back_emf", 0)]
-    assert len(outcomes) == 5 and not outputs
+    assert outcomes[("l00_back_emf", 0)].startswith("AssertionError: a line-to-line flat top")
+    assert len(outcomes) == 5
+
+
+def test_run_with_mistakes_fails_a_check_that_prints(build_dir, tmp_path):
+    """otter's doctest fails a test cell that shows a value; the run says so."""
+    text = FIXTURE.read_text(encoding="utf-8")
+    text = text[: text.index("# %% [raw]\n# # BEGIN QUESTION\n# name: l00_loaded_speed")]
+    src = tmp_path / FIXTURE.name  # its first question only, with a test cell showing my_ke
+    src.write_text(
+        text.replace("# %% [raw]\n# # END TESTS", "# %%\nmy_ke\n\n# %% [raw]\n# # END TESTS")
+    )
+    assert [len(q.tests) for q in E.questions(src)] == [2]
+    with pytest.raises(CellExecutionError, match="otter fails the solution of l00_back_emf"):
+        run_with_mistakes(src, {}, otter_tests(src, tmp_path))
 
 
 def test_saved_runs_are_copied_next_to_the_submission(tmp_path, monkeypatch):
@@ -225,10 +259,16 @@ def test_saved_runs_are_copied_next_to_the_submission(tmp_path, monkeypatch):
 
 
 @pytest.fixture(scope="module")
-def graded(tmp_path_factory):
+def build_dir(tmp_path_factory):
+    """One build folder for this module's student editions and autograders."""
+    return tmp_path_factory.mktemp("build")
+
+
+@pytest.fixture(scope="module")
+def graded(build_dir):
     """The fixture's student edition, and a folder of three graded notebooks (CLI)."""
-    out = tmp_path_factory.mktemp("build")
-    assert E.build(out, [FIXTURE]) == ["00_fixture"]
+    out = build_dir
+    otter_tests(FIXTURE, out)  # builds it
     student = nbformat.read(out / "student" / "00_fixture.ipynb", as_version=4)
     right = {n: solution_code(FIXTURE, n) for n in ("l00_back_emf", "l00_loaded_speed")}
     wrong = {**right, "l00_back_emf": E.load_mistakes(FIXTURE, FIXTURE.parent)["l00_back_emf"][0]}
@@ -250,8 +290,8 @@ def graded(tmp_path_factory):
 
 def test_fixture_student_edition_is_stripped(graded):
     out, _ = graded
-    assert sorted(p.name for p in (out / "student").iterdir()) == ["00_fixture.ipynb"]
-    assert sorted(p.name for p in (out / "autograder").iterdir()) == ["00_fixture.zip"]
+    assert (out / "autograder" / "00_fixture.zip").is_file()
+    assert not list((out / "student").glob("*.py"))
     _assert_stripped(FIXTURE, out / "student" / "00_fixture.ipynb")
     cells = nbformat.read(out / "student" / "00_fixture.ipynb", as_version=4).cells
     answers = [c.source for c in cells if "otter_answer_cell" in c.metadata.get("tags", [])]
