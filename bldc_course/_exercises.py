@@ -161,17 +161,19 @@ def _master(source: Path):
 
 
 def _answers(code: str) -> list[str]:
-    """Top-level names ``my_*`` the code assigns or defines, in order."""
+    """The global names ``my_*`` the code assigns or defines, in order."""
     import ast
 
-    names = []
-    for node in ast.parse(code).body:
-        targets = node.targets if isinstance(node, ast.Assign) else [node]
-        for t in targets:
-            n = getattr(t, "id", getattr(t, "name", getattr(getattr(t, "target", None), "id", "")))
-            if isinstance(n, str) and n.startswith("my_") and n not in names:
-                names.append(n)
-    return names
+    names, todo = [], [ast.parse(code)]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.append((node.lineno, node.col_offset, node.name))  # its body is not global
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.append((node.lineno, node.col_offset, node.id))
+        elif not isinstance(node, (ast.Lambda, ast.comprehension)):
+            todo.extend(ast.iter_child_nodes(node))
+    return list(dict.fromkeys(n for *_, n in sorted(names) if n.startswith("my_")))
 
 
 def solution_lines(source: Path) -> list[str]:
@@ -223,7 +225,8 @@ def build(out: Path = Path("build"), sources=None) -> list[str]:
                                     + (r.stderr.strip().splitlines() or ["?"])[-1])  # fmt: skip
             text = (dist / "student" / master.name).read_text(encoding="utf-8")
             cells = nbformat.reads(text, as_version=4).cells
-            left = [s for s in solution_lines(src) if any(s in c.source for c in cells)]
+            shown = {x.strip() for c in cells for x in c.source.splitlines()}
+            left = [s for s in solution_lines(src) if s in shown]
             if left:
                 raise ExerciseError(f"{src.name}: the student edition shows a solution: {left[0]}")
             student.mkdir(parents=True, exist_ok=True)

@@ -25,6 +25,9 @@ from nbclient.exceptions import CellExecutionError
 from bldc_course import _exercises as E
 from bldc_course._notebooks import execute, notebook_sources
 
+# otter 7.0.0 declares traits in a way traitlets deprecates
+pytestmark = pytest.mark.filterwarnings("ignore:Traits should be given as instances")
+
 FIXTURE = Path(__file__).parent / "exercises" / "fixture" / "00_fixture.py"
 SOURCES = notebook_sources()
 WITH_QUESTIONS = [s for s in SOURCES if E.questions(s)]
@@ -189,8 +192,8 @@ def _assert_stripped(source, student):
     lines = E.solution_lines(source)
     assert lines, "no solution line to look for"
     cells = nbformat.reads(text, as_version=4).cells
-    for line in lines:
-        assert not any(line in c.source for c in cells), f"solution line shown: {line}"
+    shown = {x.strip() for c in cells for x in c.source.splitlines()}
+    assert not [line for line in lines if line in shown], "solution lines in the student edition"
     names = [q.name for q in E.questions(source)]
     checks = [c.source for c in cells if c.source.startswith("grader.check(")]
     assert checks == [f'grader.check("{n}")' for n in names]
@@ -249,6 +252,14 @@ def test_run_with_mistakes_fails_a_check_that_prints(build_dir, tmp_path):
         run_with_mistakes(src, {}, otter_tests(src, tmp_path))
 
 
+def test_the_student_sees_the_answer_names_the_solution_sets():
+    code = (
+        "my_kp, my_ki = 1.0, 2.0\nfor my_pm in range(3):\n    _d = my_pm\n"
+        "def my_f(x):\n    my_local = x\n    return x\nz = [my_q for my_q in ()]\n"
+    )
+    assert E._answers(code) == ["my_kp", "my_ki", "my_pm", "my_f"]
+
+
 def test_saved_runs_are_copied_next_to_the_submission(tmp_path, monkeypatch):
     (tmp_path / "notebooks" / "results" / "quick-run").mkdir(parents=True)
     monkeypatch.setattr(E, "NOTEBOOK_DIR", tmp_path / "notebooks")
@@ -296,6 +307,8 @@ def test_fixture_student_edition_is_stripped(graded):
     cells = nbformat.read(out / "student" / "00_fixture.ipynb", as_version=4).cells
     answers = [c.source for c in cells if "otter_answer_cell" in c.metadata.get("tags", [])]
     assert answers == ["my_ke = ...", "my_speed = ..."]
+    with pytest.raises(AssertionError, match="solution lines in the student edition"):
+        _assert_stripped(FIXTURE, out / "submissions" / "00_fixture-full.ipynb")  # the search works
 
 
 def test_student_edition_scores_zero_on_every_exercise(graded):
