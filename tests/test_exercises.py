@@ -15,6 +15,7 @@ import json
 import re
 import subprocess
 import sys
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -22,11 +23,10 @@ import nbformat
 import pytest
 from nbclient.exceptions import CellExecutionError
 
-from bldc_course import _exercises as E
+with warnings.catch_warnings():  # otter 7.0.0 declares traits as traitlets deprecates
+    warnings.simplefilter("ignore", DeprecationWarning)
+    from bldc_course import _exercises as E
 from bldc_course._notebooks import execute, notebook_sources
-
-# otter 7.0.0 declares traits in a way traitlets deprecates
-pytestmark = pytest.mark.filterwarnings("ignore:Traits should be given as instances")
 
 FIXTURE = Path(__file__).parent / "exercises" / "fixture" / "00_fixture.py"
 SOURCES = notebook_sources()
