@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import re
 import runpy
@@ -40,6 +41,7 @@ from ._notebooks import NOTEBOOK_DIR, TEST_SWITCH, notebook_sources
 
 __all__ = ["Question", "ExerciseError", "questions", "load_mistakes", "build", "grade"]
 
+QUESTIONS = "bldc_questions.json"  # added to each autograder zip
 MISTAKES_DIR = NOTEBOOK_DIR.parent / "tests" / "exercises"
 _BLOCK = re.compile(r"#\s+(begin|end)\s+(question|tests|solution|prompt)\b", re.IGNORECASE)
 _SOLUTION_LINE = re.compile(r"\s*# BEGIN SOLUTION\b")
@@ -211,6 +213,8 @@ def build(out: Path = Path("build"), sources=None) -> list[str]:
     sources = notebook_sources() if sources is None else [Path(s) for s in sources]
     student, grader = Path(out) / "student", Path(out) / "autograder"
     built = []
+    here = str(Path(__file__).resolve().parents[1])  # otter assign imports SavedRuns from here
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([here, os.environ.get("PYTHONPATH", "")])}
     for src in sources:
         nb, qs = _master(src)
         if not qs:
@@ -219,7 +223,7 @@ def build(out: Path = Path("build"), sources=None) -> list[str]:
             master, dist = Path(tmp) / f"{src.stem}.ipynb", Path(tmp) / "dist"
             nbformat.write(nb, master)
             cmd = [sys.executable, "-m", "otter", "assign", "--no-pdfs", str(master), str(dist)]
-            r = subprocess.run(cmd, capture_output=True, text=True)
+            r = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if r.returncode:
                 raise ExerciseError(f"otter assign failed on {src.name}: "
                                     + (r.stderr.strip().splitlines() or ["?"])[-1])  # fmt: skip
@@ -232,7 +236,10 @@ def build(out: Path = Path("build"), sources=None) -> list[str]:
             student.mkdir(parents=True, exist_ok=True)
             grader.mkdir(parents=True, exist_ok=True)
             (student / master.name).write_text(text, encoding="utf-8")
-            shutil.copyfile(next((dist / "autograder").glob("*.zip")), grader / f"{src.stem}.zip")
+            zipped = grader / f"{src.stem}.zip"
+            shutil.copyfile(next((dist / "autograder").glob("*.zip")), zipped)
+            with zipfile.ZipFile(zipped, "a") as z:  # the questions in lecture order, for grade
+                z.writestr(QUESTIONS, json.dumps({q.name: q.points for q in qs}))
         built.append(src.stem)
     return built
 
@@ -271,11 +278,13 @@ def grade(submissions: Path, autograder: Path = Path("build/autograder"), quick:
             names = ", ".join(z.stem for z in zips)
             raise ExerciseError(f"{f.name} matches no lecture: names start with one of {names}")
         lecture[f] = max(match, key=lambda z: len(z.stem))
-    columns = {}  # question names in lecture order, from the autograders' tests
+    columns = {}  # question: points, in lecture order, per autograder
     for z in sorted(set(lecture.values())):
-        with zipfile.ZipFile(z) as zf:
-            names = sorted(Path(n).stem for n in zf.namelist() if n.startswith("tests/"))
-        columns[z.stem] = names
+        try:
+            with zipfile.ZipFile(z) as zf:
+                columns[z.stem] = json.loads(zf.read(QUESTIONS))
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+            raise ExerciseError(f"{z} is not an autograder of `make student`") from None
     header = ["submission", "lecture", *[n for ns in columns.values() for n in ns],
               "total", "max", "error"]  # fmt: skip
     rows = []
@@ -293,9 +302,9 @@ def grade(submissions: Path, autograder: Path = Path("build/autograder"), quick:
             except Exception as e:  # a broken file must not stop the others
                 res, err = None, e
             for n in columns[z.stem]:
-                row[n] = res.get_score(n) if res is not None and err is None else 0
+                row[n] = res.get_score(n) if res is not None and err is None else 0.0
             row["total"] = sum(row[n] for n in columns[z.stem])
-            row["max"] = res.possible if res is not None and err is None else ""
+            row["max"] = float(sum(columns[z.stem].values()))
             row["error"] = "" if err is None else f"{type(err).__name__}: {err}".splitlines()[0]
             rows.append(row)
     finally:

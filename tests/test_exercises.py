@@ -350,3 +350,19 @@ def test_grade_refuses_a_folder_it_cannot_grade(graded, tmp_path):
         assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and says in r.stderr
     assert not (tmp_path / "g.csv").exists()
+
+
+def test_a_notebook_that_cannot_be_graded_scores_zero_with_the_reason(graded, tmp_path):
+    out, _ = graded
+    (tmp_path / "subs").mkdir()
+    (tmp_path / "subs" / "00_fixture-broken.ipynb").write_text("not a notebook")
+    cmd = [sys.executable, "-m", "bldc_course._exercises", "grade", str(tmp_path / "subs"),
+           "--autograder", str(out / "autograder"), "--csv", str(tmp_path / "g.csv")]  # fmt: skip
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "g.csv", newline="", encoding="utf-8") as f:
+        (row,) = list(csv.DictReader(f))
+    assert [row[k] for k in ("l00_back_emf", "l00_loaded_speed", "total", "max")] == [
+        "0.0", "0.0", "0.0", "3.0"
+    ]  # fmt: skip
+    assert row["error"], "no reason given"
