@@ -76,7 +76,9 @@ def _bldc_grade(name, code=None):
     if code is not None:
         try:
             exec(compile(code, f"<mistake for {{name}}>", "exec"), globals())
-        except Exception as e:
+        except (NameError, SyntaxError) as e:  # a broken mistake tests nothing
+            return f"does not run: {{type(e).__name__}}: {{e}}"
+        except Exception as e:  # a mistake may raise, as a student's code would
             return f"{{type(e).__name__}}: {{e}}"
     t = OKTestFile.from_file(os.path.join({tests!r}, name + ".py"))
     t.run(globals())
@@ -91,7 +93,8 @@ def run_with_mistakes(source, mistakes, tests, timeout=600):
     Before the solution cell, each mistake runs in its place and otter's tests of the
     question (from ``tests``, as the grader runs them) are run on the notebook's namespace.
     Returns ``outcomes[(name, k)]``: the error of the k-th mistake's first failing test
-    case (or of the mistake itself), None when it passed them all.  Then the solution and
+    case (or of the mistake itself; "does not run: ..." for a NameError or SyntaxError
+    there), None when it passed them all.  Then the solution and
     the test cells run as in the lecture, and otter's tests must pass after them: if not
     (a failing assert, a test cell that prints), ``CellExecutionError`` is raised.
     """
@@ -177,6 +180,8 @@ def test_mistakes_fail_and_solutions_pass(source, build_dir):
     outcomes = run_with_mistakes(source, mistakes, otter_tests(source, build_dir))
     assert len(outcomes) == sum(len(m) for m in mistakes.values())
     passed = [key for key, err in outcomes.items() if err is None]
+    broken = {key: err for key, err in outcomes.items() if err and err.startswith("does not")}
+    assert not broken, f"mistakes that do not run (they test nothing): {broken}"
     assert not passed, f"mistakes (question, index) that pass the checks: {passed}"
 
 
@@ -232,11 +237,12 @@ def test_problems_and_broken_blocks_are_reported(tmp_path):
 def test_run_with_mistakes_reports_a_mistake_that_passes(build_dir):
     mistakes = E.load_mistakes(FIXTURE, FIXTURE.parent)
     solution = solution_code(FIXTURE, "l00_back_emf")
-    mistakes["l00_back_emf"] = [*mistakes["l00_back_emf"], solution]  # not a mistake
+    mistakes["l00_back_emf"] = [*mistakes["l00_back_emf"], solution, "my_ke = u_l / 100.0"]
     outcomes = run_with_mistakes(FIXTURE, mistakes, otter_tests(FIXTURE, build_dir))
     assert [k for k, err in outcomes.items() if err is None] == [("l00_back_emf", 2)]
     assert outcomes[("l00_back_emf", 0)].startswith("AssertionError: a line-to-line flat top")
-    assert len(outcomes) == 5
+    assert outcomes[("l00_back_emf", 3)] == "does not run: NameError: name 'u_l' is not defined"
+    assert len(outcomes) == 6
 
 
 def test_run_with_mistakes_fails_a_check_that_prints(build_dir, tmp_path):
