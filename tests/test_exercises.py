@@ -82,8 +82,20 @@ def _bldc_grade(name, code=None):
             return f"{{type(e).__name__}}: {{e}}"
     t = OKTestFile.from_file(os.path.join({tests!r}, name + ".py"))
     t.run(globals())
-    bad = [r.message.strip().splitlines()[-1].strip() for r in t.test_case_results if not r.passed]
+    bad = [_bldc_why(r.message) for r in t.test_case_results if not r.passed]
     return bad[0] if bad else None
+def _bldc_why(report):
+    lines = [x.strip() for x in report.splitlines()]
+    if "Failed example:" not in lines:
+        return lines[-1]
+    block = []
+    for x in lines[lines.index("Failed example:") + 1 :]:
+        if x.startswith(("Trying:", "****")):
+            break
+        block.append(x)
+    if "Got:" in block:
+        return "prints " + " ".join(block[block.index("Got:") + 1 :]).strip()
+    return [x for x in block if x][-1]
 """
 
 
@@ -254,7 +266,8 @@ def test_run_with_mistakes_fails_a_check_that_prints(build_dir, tmp_path):
         text.replace("# %% [raw]\n# # END TESTS", "# %%\nmy_ke\n\n# %% [raw]\n# # END TESTS")
     )
     assert [len(q.tests) for q in E.questions(src)] == [2]
-    with pytest.raises(CellExecutionError, match="otter fails the solution of l00_back_emf"):
+    says = "otter fails the solution of l00_back_emf: prints 0.047"
+    with pytest.raises(CellExecutionError, match=says):
         run_with_mistakes(src, {}, otter_tests(src, tmp_path))
 
 
