@@ -76,7 +76,21 @@ def _boundary(cell):
 
 
 def questions(source: Path, nb=None) -> list[Question]:
-    """The questions of one lecture source, in order; raises ExerciseError on broken blocks."""
+    """The questions of one lecture, in order.
+
+    Parameters
+    ----------
+    source : pathlib.Path
+        The lecture's percent-format source (``NN_name.py``).
+    nb : nbformat.NotebookNode, optional
+        The source already read with jupytext (the indices refer to its cells).
+
+    Raises
+    ------
+    ExerciseError
+        On a block begun inside another, ended without a begin or never ended, or a
+        question config that is not YAML ``key: value`` lines.
+    """
     nb = _read(source) if nb is None else nb
     found, open_ = [], []  # open_: stack of open blocks
     q = None
@@ -119,7 +133,20 @@ def questions(source: Path, nb=None) -> list[Question]:
 
 
 def load_mistakes(source: Path, folder: Path = MISTAKES_DIR) -> dict[str, list[str]]:
-    """``MISTAKES`` of ``folder/mistakes_NN.py`` for lecture NN ({} when there is none)."""
+    """The recorded mistakes of lecture NN: ``MISTAKES`` of ``folder/mistakes_NN.py``.
+
+    Parameters
+    ----------
+    source : pathlib.Path
+        The lecture source; its first two characters are NN.
+    folder : pathlib.Path
+        Where the ``mistakes_NN.py`` files are (default ``tests/exercises``).
+
+    Returns
+    -------
+    dict
+        Question name -> list of code replacing the solution cell; {} without a file.
+    """
     f = Path(folder) / f"mistakes_{Path(source).name[:2]}.py"
     return runpy.run_path(str(f)).get("MISTAKES", {}) if f.is_file() else {}
 
@@ -205,8 +232,23 @@ def solution_lines(source: Path) -> list[str]:
 def build(out: Path = Path("build"), sources=None) -> list[str]:
     """Write ``out/student/NN_name.ipynb`` and ``out/autograder/NN_name.zip`` per lecture.
 
-    Only lectures with questions are built; returns their names.  Refuses (ExerciseError)
-    when a solution line survives in a student notebook.
+    Parameters
+    ----------
+    out : pathlib.Path
+        Output folder (default ``build``).
+    sources : list of pathlib.Path, optional
+        Lecture sources (default every ``notebooks/NN_*.py``); those without questions
+        are skipped.
+
+    Returns
+    -------
+    list of str
+        The names of the lectures built.
+
+    Raises
+    ------
+    ExerciseError
+        When ``otter assign`` fails, or a solution line survives in a student notebook.
     """
     import nbformat
 
@@ -255,11 +297,31 @@ class SavedRuns(AbstractOtterPlugin):
 
 
 def grade(submissions: Path, autograder: Path = Path("build/autograder"), quick: bool = True):
-    """Grade every ``NN_name*.ipynb`` in ``submissions``; returns ``(header, rows)``.
+    """Grade every ``NN_name*.ipynb`` of a folder with the autograder of its lecture.
 
-    One row per submission: file, lecture, points per question, total, max, error (why a
-    submission could not be graded at all; its points are then 0).  Raises ExerciseError
-    when the folder holds no notebook, a notebook matches no lecture, or no autograder exists.
+    Parameters
+    ----------
+    submissions : pathlib.Path
+        Folder of filled-in student notebooks, each named after its lecture (a name that
+        starts with ``NN_name``).
+    autograder : pathlib.Path
+        Folder of the ``NN_name.zip`` that :func:`build` wrote.
+    quick : bool
+        Run the notebooks in quick mode (``BLDC_COURSE_TEST=1``), as the checks are made.
+
+    Returns
+    -------
+    header : list of str
+        ``submission, lecture, <question>..., total, max, error``.
+    rows : list of dict
+        One per submission: points per question, total, max; ``error`` says why a
+        notebook could not be graded at all (its points are then 0).
+
+    Raises
+    ------
+    ExerciseError
+        When no autograder exists, the folder is missing or holds no notebook, or a
+        notebook matches no lecture.
     """
     from otter.api import grade_submission
 
