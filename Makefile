@@ -16,7 +16,7 @@ help:
 	@echo "make test    lint (ruff) and the whole test suite, notebooks included"
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
 	@echo "make student student notebooks (solutions stripped) and autograders under build/"
-	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv"
+	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv (FULL=1: full runs)"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -47,7 +47,7 @@ student: $(STAMP)
 
 grade: $(STAMP)
 	@test -n "$(SUBMISSIONS)" || { echo "usage: make grade SUBMISSIONS=dir" >&2; exit 2; }
-	$(PY) -m bldc_course._exercises grade "$(SUBMISSIONS)" --csv build/grades.csv
+	$(PY) -m bldc_course._exercises grade "$(SUBMISSIONS)" --csv build/grades.csv $(if $(FULL),--full)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py --readme
