@@ -175,8 +175,9 @@ def _master(source: Path):
     for i in wrap:  # the student sees ``my_x = ...`` for each answer the solution defines
         lines = nb.cells[i].source.splitlines()
         answers = _answers(nb.cells[i].source)
-        lines = [re.sub(r"# BEGIN SOLUTION\b(?! NO PROMPT)", "# BEGIN SOLUTION NO PROMPT", x)
-                 for x in lines]  # fmt: skip
+        if answers:  # else otter's prompt: ``...``
+            lines = [re.sub(r"# BEGIN SOLUTION\b(?! NO PROMPT)", "# BEGIN SOLUTION NO PROMPT", x)
+                     for x in lines]  # fmt: skip
         nb.cells[i].source = "\n".join(lines + [f"{n} = {n}  # SOLUTION" for n in answers])
     cells = [nbformat.v4.new_raw_cell("# ASSIGNMENT CONFIG\n" + yaml.safe_dump(config))]
     for i, cell in enumerate(nb.cells):
@@ -193,7 +194,11 @@ def _answers(code: str) -> list[str]:
     """The global names ``my_*`` the code assigns or defines, in order."""
     import ast
 
-    names, todo = [], [ast.parse(code)]
+    try:
+        todo = [ast.parse(code)]
+    except SyntaxError:  # IPython syntax: otter's plain ``...`` prompt then
+        return []
+    names = []
     while todo:
         node = todo.pop()
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
