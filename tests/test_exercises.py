@@ -351,23 +351,22 @@ def test_a_folder_of_three_notebooks_gives_the_expected_table(graded):
 
 def test_grade_refuses_a_folder_it_cannot_grade(graded, tmp_path):
     out, _ = graded
-
-    def grade(folder):
-        ag, g = str(out / "autograder"), str(tmp_path / "g.csv")
-        cmd = [sys.executable, "-m", "bldc_course._exercises", "grade", str(folder),
-               "--autograder", ag, "--csv", g]  # fmt: skip
-        return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-
     (tmp_path / "subs").mkdir()
     nbformat.write(nbformat.v4.new_notebook(), tmp_path / "subs" / "03_speed_loop.ipynb")
-    for folder, says in [
-        (tmp_path / "nowhere", "is not a folder"),
-        (out / "autograder", "no .ipynb notebook"),
-        (tmp_path / "subs", "03_speed_loop.ipynb matches no lecture"),
+    for folder, autograder, says in [
+        (tmp_path / "nowhere", out / "autograder", "is not a folder"),
+        (out / "autograder", out / "autograder", "no .ipynb notebook"),
+        (tmp_path / "subs", tmp_path, "no autograder in"),
     ]:
-        r = grade(folder)
-        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1 and says in r.stderr
+        with pytest.raises(E.ExerciseError, match=says):
+            E.grade(folder, autograder)
+    cmd = [sys.executable, "-m", "bldc_course._exercises", "grade", str(tmp_path / "subs"),
+           "--autograder", str(out / "autograder"), "--csv", str(tmp_path / "g.csv")]  # fmt: skip
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.strip() == (
+        "error: 03_speed_loop.ipynb matches no lecture: names start with one of 00_fixture"
+    )
     assert not (tmp_path / "g.csv").exists()
 
 
