@@ -11,7 +11,7 @@ ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 APP_PORT ?= 8866
 APP_NB   := build/app/dashboard.ipynb
 
-.PHONY: all lab course app test lint browser bench notebooks clean help
+.PHONY: all lab course app test lint browser bench notebooks clean help student grade
 all: help
 
 help:
@@ -20,6 +20,8 @@ help:
 	@echo "make app     serve the tuning dashboard (Voila) on http://localhost:$(APP_PORT)/"
 	@echo "make test    lint (ruff) and the whole test suite, notebooks and browser included"
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
+	@echo "make student student notebooks (solutions stripped) and autograders under build/"
+	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv (FULL=1: full runs)"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -78,6 +80,13 @@ lint: $(STAMP)
 
 test: lint browser
 	$(PY) -m pytest tests
+
+student: $(STAMP)
+	$(PY) -m bldc_course._exercises student --out build
+
+grade: $(STAMP)
+	@test -n "$(SUBMISSIONS)" || { echo "usage: make grade SUBMISSIONS=dir" >&2; exit 2; }
+	$(PY) -m bldc_course._exercises grade "$(SUBMISSIONS)" --csv build/grades.csv $(if $(FULL),--full)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py --readme
