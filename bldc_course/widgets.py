@@ -520,3 +520,159 @@ def speed_pi_panel(scheme="six-step", gains=None, **kwargs):
     panel = SpeedPIPanel(scheme, gains, **kwargs)
     panel.update()
     return panel
+
+
+# --------------------------------------------------------------------------------------
+# lecture 1 (the motor model): back-EMF, Hall sector and phase torques at one angle
+# --------------------------------------------------------------------------------------
+__all__ += ["MotorModelPanel", "motor_model_panel"]
+
+
+class MotorModelPanel:
+    """Dial the rotor angle and the line current; see the shapes, the sector, the torques.
+
+    A slider for the electrical angle (deg), one for the six-step line current ``I`` (A)
+    and a menu for the back-EMF shape. :meth:`update` evaluates the model at that angle
+    (no simulation: it is instant) and redraws :func:`bldc_course.plots.emf_torque_at`.
+
+    Parameters
+    ----------
+    motor : MotorPars, optional
+        Motor (its ``ke`` and default shape); default the paper's.
+    theta_e_deg : float
+        Initial electrical angle (deg), 0..360.
+    current : float
+        Initial line current (A), 0..2.
+
+    Attributes
+    ----------
+    sliders : dict
+        ``{"theta_e_deg", "current"}`` -> ``ipywidgets.FloatSlider``.
+    shape : ipywidgets.Dropdown
+        ``"trapezoidal"`` or ``"sinusoidal"``.
+    summary : dict
+        The last update's figures (see :meth:`update`).
+    figure : matplotlib.figure.Figure or None
+        The last figure.
+    widget : ipywidgets.VBox
+        The whole panel.
+    """
+
+    def __init__(self, motor=None, *, theta_e_deg=75.0, current=0.5):
+        from .params import MotorPars
+
+        self.motor = MotorPars() if motor is None else motor
+        for name, v, lo, hi in (("theta_e_deg", theta_e_deg, 0.0, 360.0),
+                                ("current", current, 0.0, 2.0)):  # fmt: skip
+            if not (np.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"{name} = {v!r}: allowed is {lo:g} <= {name} <= {hi:g}")
+        common = {"continuous_update": False, "style": {"description_width": "initial"},
+                  "layout": widgets.Layout(width="45%")}  # fmt: skip
+        self.sliders = {
+            "theta_e_deg": widgets.FloatSlider(value=float(theta_e_deg), min=0.0, max=360.0,
+                                               step=1.0, description="theta_e (deg)", **common),
+            "current": widgets.FloatSlider(value=float(current), min=0.0, max=2.0, step=0.05,
+                                           description="I (A)", **common),
+        }  # fmt: skip
+        self.shape = widgets.Dropdown(
+            options=["trapezoidal", "sinusoidal"], value=self.motor.emf_shape, description="shape"
+        )
+        self.status = widgets.HTML()
+        self.output = widgets.Output()
+        self.figure = None
+        self.summary = {}
+        self._busy = False
+        for s in (*self.sliders.values(), self.shape):
+            s.observe(self._on_change, names="value")
+        self.widget = widgets.VBox(
+            [widgets.HBox([*self.sliders.values(), self.shape]), self.status, self.output]
+        )
+
+    def _on_change(self, change):
+        if not self._busy:
+            self.update()
+
+    def set(self, theta_e_deg=None, current=None, shape=None):
+        """Move the controls (any of them) and update once.
+
+        Parameters
+        ----------
+        theta_e_deg : float, optional
+            Electrical angle (deg), clipped to 0..360.
+        current : float, optional
+            Line current (A), clipped to 0..2.
+        shape : str, optional
+            ``"trapezoidal"`` or ``"sinusoidal"``.
+
+        Returns
+        -------
+        dict
+            As :meth:`update`.
+        """
+        self._busy = True
+        try:
+            if theta_e_deg is not None:
+                self.sliders["theta_e_deg"].value = float(np.clip(theta_e_deg, 0.0, 360.0))
+            if current is not None:
+                self.sliders["current"].value = float(np.clip(current, 0.0, 2.0))
+            if shape is not None:
+                self.shape.value = shape
+        finally:
+            self._busy = False
+        return self.update()
+
+    def update(self):
+        """Evaluate the model at the dialled angle and current, and redraw.
+
+        Returns
+        -------
+        dict
+            ``theta_e`` (rad), ``sector`` (0..5), ``high``, ``low`` (phase indices),
+            ``f`` (the three shapes, -), ``phase_torque`` (N m, three), ``torque`` (N m).
+        """
+        from . import plots
+        from .inverter import HIGH, LOW
+        from .plant import back_emf_shape, hall_sector
+
+        th = np.radians(self.sliders["theta_e_deg"].value)
+        current = self.sliders["current"].value
+        sec = int(hall_sector(float(th), 0))
+        f = back_emf_shape(th, self.shape.value)
+        i = np.zeros(3)
+        i[HIGH[sec]], i[LOW[sec]] = current, -current
+        t_x = self.motor.ke * f * i
+        self.summary = {"theta_e": float(th), "sector": sec, "high": HIGH[sec], "low": LOW[sec],
+                        "f": f, "phase_torque": t_x, "torque": float(t_x.sum())}  # fmt: skip
+        self.figure = plots.emf_torque_at(th, current, self.motor, shape=self.shape.value)
+        with self.output:
+            clear_output(wait=True)
+            display(self.figure)
+        self.status.value = (
+            f"Hall sector {sec}: high phase {'abc'[HIGH[sec]]}, low {'abc'[LOW[sec]]}; "
+            f"torque {1e3 * self.summary['torque']:.3f} mN m "
+            f"(2 ke I = {2e3 * self.motor.ke * current:.3f} mN m)"
+        )
+        return dict(self.summary)
+
+    def _ipython_display_(self):
+        display(self.widget)
+
+
+def motor_model_panel(motor=None, *, theta_e_deg=75.0, current=0.5):
+    """A :class:`MotorModelPanel`, drawn once: display it as the last line of a cell.
+
+    Parameters
+    ----------
+    motor : MotorPars, optional
+        Motor; default the paper's.
+    theta_e_deg, current : float
+        Initial electrical angle (deg) and line current (A).
+
+    Returns
+    -------
+    MotorModelPanel
+        The panel after its first :meth:`~MotorModelPanel.update`.
+    """
+    panel = MotorModelPanel(motor, theta_e_deg=theta_e_deg, current=current)
+    panel.update()
+    return panel

@@ -32,6 +32,8 @@ __all__ = [
     "energy_bars",
     "euler_vs_zoh",
     "statespace_states",
+    "emf_torque_at",
+    "open_loop_run",
 ]
 
 #: Colours of phases a, b, c in every figure.
@@ -571,4 +573,126 @@ def statespace_states(runs, Ts, *, states=("omega", "theta_e"), title=None):
             title if row == 0 else None,
             loc="best",
         )
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# lecture 1: the shapes, the Hall sector and the torque at one angle
+# --------------------------------------------------------------------------------------
+def emf_torque_at(theta_e, current, motor=None, *, shape=None, n=361):
+    """The back-EMF shapes with a marker at ``theta_e`` and the phase torques there.
+
+    The phases carry the six-step currents of the Hall sector of ``theta_e``: ``+I`` into
+    the high phase, ``-I`` out of the low one, 0 in the floating phase.
+
+    Parameters
+    ----------
+    theta_e : float
+        Electrical angle (rad).
+    current : float
+        Line current ``I`` (A).
+    motor : MotorPars or None
+        Motor (its ``ke``; its ``emf_shape`` unless ``shape`` is given); ``None``: the
+        paper's.
+    shape : str or None
+        ``"trapezoidal"`` or ``"sinusoidal"``; ``None``: ``motor.emf_shape``.
+    n : int
+        Angle samples over one electrical period (-).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: ``f_a, f_b, f_c`` (-) against the electrical angle (deg), the Hall sector of
+        ``theta_e`` shaded, a marker at ``theta_e``, and the total torque over the angle
+        with the same currents (mN m, right axis). Right: bars of each phase's torque
+        ``ke f_x i_x`` and their sum (mN m).
+    """
+    motor = MotorPars() if motor is None else motor
+    shape = motor.emf_shape if shape is None else shape
+    th = float(theta_e)
+    sec = int(hall_sector(th, 0))
+    hi, lo = HIGH[sec], LOW[sec]
+    i = np.zeros(3)
+    i[hi], i[lo] = current, -current
+    f_now = back_emf_shape(th, shape)
+    t_x = motor.ke * f_now * i  # N m per phase
+    grid = np.linspace(0.0, 2.0 * math.pi, int(n))
+    f = back_emf_shape(grid, shape)
+    fig, axes = figure(1, 2, width=12.0, height=3.9)
+    ax, axb = axes[0]
+    for x in range(3):
+        ax.plot(grid * _DEG, f[:, x], color=PHASE_COLORS[x], lw=2, label=f"$f_{PHASE_NAMES[x]}$")
+        ax.plot(th % (2 * math.pi) * _DEG, f_now[x], "o", color=PHASE_COLORS[x], ms=7)
+    start = math.degrees(math.pi / 6.0 + sec * math.pi / 3.0) % 360.0
+    for a in (start, start - 360.0):
+        ax.axvspan(a, a + 60.0, color="0.6", alpha=0.2, lw=0)
+    ax.axvline(th % (2 * math.pi) * _DEG, color="k", lw=1)
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 60))
+    ax.set_ylim(-1.2, 1.2)
+    finish(
+        ax,
+        r"electrical angle $\theta_e$ (deg)",
+        "shape $f_x$ (-)",
+        f"{shape}: Hall sector {sec}, high {PHASE_NAMES[hi]}, low {PHASE_NAMES[lo]}",
+        loc="lower left",
+    )
+    ax2 = ax.twinx()
+    fixed = motor.ke * (f[:, hi] - f[:, lo]) * current
+    ax2.plot(grid * _DEG, 1e3 * fixed, color="k", ls="--", lw=1, label="torque with these currents")
+    ax2.set_ylabel("torque (mN m)")
+    ax2.legend(loc="lower right", fontsize="small")
+    names = [f"phase {c}" for c in PHASE_NAMES] + ["total"]
+    vals = 1e3 * np.append(t_x, t_x.sum())
+    axb.bar(names, vals, color=[*PHASE_COLORS, "0.3"])
+    for k, v in enumerate(vals):
+        axb.annotate(f"{v:.2f}", (k, v), ha="center", va="bottom" if v >= 0 else "top")
+    axb.axhline(0.0, color="k", lw=0.8)
+    lim = 1e3 * 2.4 * motor.ke * max(abs(current), 1e-6)
+    axb.set_ylim(-lim, lim)
+    finish(axb, None, r"$k_e f_x i_x$ (mN m)", f"Torque at {math.degrees(th):.1f} deg, I = "
+           f"{current:g} A", legend=False)  # fmt: skip
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# lecture 2: an open-loop six-step run at one duty and load
+# --------------------------------------------------------------------------------------
+def open_loop_run(result, *, load_torque=None, t_zoom=None):
+    """Speed, phase currents and torque of an open-loop run.
+
+    Parameters
+    ----------
+    result : Result
+        A single open-loop run (:func:`~bldc_course.simulate.run_open_loop`).
+    load_torque : float or None
+        Constant load (N m) drawn on the torque panel.
+    t_zoom : float or None
+        Length (s) of the window at the end of the run for the currents and the torque;
+        ``None``: the last 10 % of the run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Speed (rad/s) over the whole run; phase currents (A) and torque (mN m, with its
+        PWM-period mean if sampled finer than a period) over the final window.
+    """
+    t = np.asarray(result.t)
+    zoom = 0.1 * t[-1] if t_zoom is None else float(t_zoom)
+    mask = t >= t[-1] - zoom
+    fig, axes = figure(1, 3, width=14.0, height=3.6)
+    a0, a1, a2 = axes[0]
+    a0.plot(1e3 * t, series(result, "omega"), color="C0", lw=1.5, label="speed")
+    finish(a0, TIME_LABEL, r"speed $\omega$ (rad/s)", "Speed", loc="lower right")
+    for x, name in enumerate(("ia", "ib", "ic")):
+        a1.plot(1e3 * t[mask], series(result, name)[mask], color=PHASE_COLORS[x], lw=1,
+                label=f"$i_{PHASE_NAMES[x]}$")  # fmt: skip
+    finish(a1, TIME_LABEL, "phase current (A)", "Currents, end of the run", loc="upper right")
+    a2.plot(1e3 * t[mask], 1e3 * series(result, "torque")[mask], color="0.5", lw=0.8,
+            label="instantaneous")  # fmt: skip
+    a2.plot(1e3 * t[mask], 1e3 * series(result, "torque_mean")[mask], color="C3", lw=1.5,
+            label="mean over each sample step")  # fmt: skip
+    if load_torque is not None:
+        a2.axhline(1e3 * load_torque, color="k", ls="--", lw=1, label="load")
+    finish(a2, TIME_LABEL, "torque (mN m)", "Torque, end of the run", loc="upper right")
     return fig
