@@ -676,3 +676,167 @@ def motor_model_panel(motor=None, *, theta_e_deg=75.0, current=0.5):
     panel = MotorModelPanel(motor, theta_e_deg=theta_e_deg, current=current)
     panel.update()
     return panel
+
+
+# --------------------------------------------------------------------------------------
+# lecture 2 (the power stage and six-step): an open-loop run at a duty and a load
+# --------------------------------------------------------------------------------------
+__all__ += ["OpenLoopPanel", "open_loop_panel"]
+
+
+class OpenLoopPanel:
+    """Dial the six-step duty and the load torque; see speed, currents and torque.
+
+    A release of a slider simulates the open-loop run on the switching (or the averaged)
+    inverter (:func:`~bldc_course.simulate.run_open_loop`, from standstill) and redraws
+    :func:`bldc_course.plots.open_loop_run`.
+
+    Parameters
+    ----------
+    duty : float
+        Initial duty (-), 0.05..1.
+    load_torque : float
+        Initial constant load (N m), 0..0.05.
+    duration : float
+        Simulated time per update (s).
+    motor, drive : MotorPars, DrivePars, optional
+        Default: the paper's motor at 12 V, 20 kHz.
+
+    Attributes
+    ----------
+    sliders : dict
+        ``{"duty", "load_torque"}`` -> ``ipywidgets.FloatSlider``.
+    inverter : ipywidgets.Dropdown
+        ``"switching"`` or ``"average"``.
+    result : Result or None
+        The last run.
+    summary : dict
+        The last update's figures (see :meth:`update`).
+    figure : matplotlib.figure.Figure or None
+        The last figure.
+    widget : ipywidgets.VBox
+        The whole panel.
+    """
+
+    def __init__(self, *, duty=0.6, load_torque=0.02, duration=0.03, motor=None, drive=None):
+        for name, v, lo, hi in (("duty", duty, 0.05, 1.0), ("load_torque", load_torque, 0.0, 0.05),
+                                ("duration", duration, 1e-3, 0.5)):  # fmt: skip
+            if not (np.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"{name} = {v!r}: allowed is {lo:g} <= {name} <= {hi:g}")
+        self.duration, self.motor, self.drive = float(duration), motor, drive
+        common = {"continuous_update": False, "style": {"description_width": "initial"},
+                  "layout": widgets.Layout(width="40%")}  # fmt: skip
+        self.sliders = {
+            "duty": widgets.FloatSlider(value=float(duty), min=0.05, max=1.0, step=0.01,
+                                        description="duty (-)", **common),
+            "load_torque": widgets.FloatSlider(value=float(load_torque), min=0.0, max=0.05,
+                                               step=0.001, readout_format=".3f",
+                                               description="load (N m)", **common),
+        }  # fmt: skip
+        self.inverter = widgets.Dropdown(
+            options=["switching", "average"], value="switching", description="inverter"
+        )
+        self.status = widgets.HTML()
+        self.output = widgets.Output()
+        self.result = None
+        self.figure = None
+        self.summary = {}
+        self._busy = False
+        for s in (*self.sliders.values(), self.inverter):
+            s.observe(self._on_change, names="value")
+        self.widget = widgets.VBox(
+            [widgets.HBox([*self.sliders.values(), self.inverter]), self.status, self.output]
+        )
+
+    def _on_change(self, change):
+        if not self._busy:
+            self.update()
+
+    def set(self, duty=None, load_torque=None, inverter=None):
+        """Move the controls (any of them) and update once.
+
+        Parameters
+        ----------
+        duty : float, optional
+            Duty (-), clipped to 0.05..1.
+        load_torque : float, optional
+            Load (N m), clipped to 0..0.05.
+        inverter : str, optional
+            ``"switching"`` or ``"average"``.
+
+        Returns
+        -------
+        dict
+            As :meth:`update`.
+        """
+        self._busy = True
+        try:
+            for name, v in (("duty", duty), ("load_torque", load_torque)):
+                if v is not None:
+                    s = self.sliders[name]
+                    s.value = float(np.clip(v, s.min, s.max))
+            if inverter is not None:
+                self.inverter.value = inverter
+        finally:
+            self._busy = False
+        return self.update()
+
+    def update(self):
+        """Simulate the run at the dialled duty, load and inverter, and redraw.
+
+        Returns
+        -------
+        dict
+            ``duty`` (-), ``load_torque`` (N m), ``inverter``; over the last half of the
+            run ``speed_mean`` (rad/s), ``torque_mean`` (N m), ``current_peak`` (A);
+            ``failed`` (bool).
+        """
+        from . import plots
+        from .simulate import run_open_loop
+
+        duty = self.sliders["duty"].value
+        TL = self.sliders["load_torque"].value
+        self.result = run_open_loop(
+            duty=duty, load_torque=TL, duration=self.duration, motor=self.motor,
+            drive=self.drive, inverter=self.inverter.value, dt_out=5e-6,
+        )  # fmt: skip
+        s = self.result.summary()
+        self.summary = {"duty": float(duty), "load_torque": float(TL),
+                        "inverter": self.inverter.value, "speed_mean": s["speed_mean"],
+                        "torque_mean": s["torque_mean"], "current_peak": s["current_peak"],
+                        "failed": s["failed"]}  # fmt: skip
+        self.figure = plots.open_loop_run(self.result, load_torque=TL, t_zoom=0.002)
+        with self.output:
+            clear_output(wait=True)
+            display(self.figure)
+        self.status.value = (
+            f"duty {duty:.2f}, load {1e3 * TL:.1f} mN m, {self.inverter.value} inverter: "
+            f"speed {s['speed_mean']:.1f} rad/s, torque {1e3 * s['torque_mean']:.2f} mN m, "
+            f"peak current {s['current_peak']:.3f} A (last half of the run)"
+            + (" <b>(failed)</b>" if s["failed"] else "")
+        )
+        return dict(self.summary)
+
+    def _ipython_display_(self):
+        display(self.widget)
+
+
+def open_loop_panel(*, duty=0.6, load_torque=0.02, duration=0.03, motor=None, drive=None):
+    """An :class:`OpenLoopPanel`, drawn once: display it as the last line of a cell.
+
+    Parameters
+    ----------
+    duty, load_torque, duration : float
+        Initial duty (-), load (N m) and the simulated time per update (s).
+    motor, drive : MotorPars, DrivePars, optional
+        Default: the paper's motor at 12 V, 20 kHz.
+
+    Returns
+    -------
+    OpenLoopPanel
+        The panel after its first :meth:`~OpenLoopPanel.update`.
+    """
+    panel = OpenLoopPanel(duty=duty, load_torque=load_torque, duration=duration, motor=motor,
+                          drive=drive)  # fmt: skip
+    panel.update()
+    return panel
