@@ -357,6 +357,21 @@ nonzero = {(i, j) for i in range(5) for j in range(5) if A_diff[i, j] != 0}
 print("remaining errata of A at (row, column):", sorted(nonzero))
 assert nonzero == {(3, 4), (4, 3)} and B_diff == sp.zeros(5, 4)
 
+# %%
+# Check: the derived (phase-voltage) A, B and the printed ones, evaluated numerically, are
+# the package's ss.paper_matrices, corrected and printed, at several angles, both shapes.
+for shape in ("trapezoidal", "sinusoidal"):
+    m_shape = motor.replace(emf_shape=shape)
+    for th_val in (0.0, 0.3, math.pi / 3, 2.0, 3.5, 5.9):
+        num = {**values, **dict(zip(f_s, map(float, plant.back_emf_shape(th_val, shape)),
+                                    strict=True))}  # fmt: skip
+        A_c, B_c = ss.paper_matrices(m_shape, th_val, printed=False)
+        A_p, B_p = ss.paper_matrices(m_shape, th_val, printed=True)
+        num_p = {**num, Lp: motor.Ls, P: TABLE_I["P"]}
+        for sym_m, pkg in ((A_ph.subs(num), A_c), (B_ph.subs(num), B_c),
+                           (A_printed.subs(num_p), A_p), (B_printed.subs(num_p), B_p)):  # fmt: skip
+            np.testing.assert_allclose(np.array(sym_m, dtype=float), pkg, rtol=1e-12, atol=1e-9)
+
 # %% [markdown]
 # ### Erratum 1: `e = k_e f(theta)` — the speed is missing
 #

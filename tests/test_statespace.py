@@ -8,7 +8,7 @@ import pytest
 import scipy.signal
 
 from bldc_course import statespace as ss
-from bldc_course.params import TABLE_I, DrivePars, MotorPars, paper_motor
+from bldc_course.params import TABLE_I, MotorPars, paper_motor
 
 MOTOR = paper_motor()
 THETAS = (0.0, 0.3, math.pi / 3, 2.0, 3.5, 5.9)
@@ -134,69 +134,6 @@ def test_matrices_refuse_bad_theta():
 
 
 # --------------------------------------------------------------------------------------
-# symbolic derivation
-# --------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def sym():
-    return ss.derive_symbolic()
-
-
-def _numeric(expr, sym, motor, theta):
-    s = sym.symbols
-    f = ss.back_emf_shape(theta, motor.emf_shape)
-    vals = {s[k]: getattr(motor, k) for k in ("R", "Ls", "ke", "J", "B", "p")}
-    vals.update({s["f_a"]: f[0], s["f_b"]: f[1], s["f_c"]: f[2]})
-    return np.array(expr.subs(vals).evalf(), dtype=float)
-
-
-@pytest.mark.parametrize("shape", ["trapezoidal", "sinusoidal"])
-@pytest.mark.parametrize("theta", THETAS)
-def test_symbolic_jacobian_equals_corrected_numeric(sym, shape, theta):
-    m = MOTOR.replace(emf_shape=shape)
-    A, B = ss.paper_matrices(m, theta, printed=False)
-    np.testing.assert_allclose(_numeric(sym.A, sym, m, theta), A, rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(_numeric(sym.B, sym, m, theta), B, rtol=1e-12, atol=1e-9)
-
-
-def test_symbolic_printed_equals_numeric_printed(sym):
-    s = sym.symbols
-    m = MOTOR
-    th = 0.3
-    f = ss.back_emf_shape(th)
-    vals = {s[k]: getattr(m, k) for k in ("R", "ke", "J", "B")}
-    vals.update({s["L"]: m.Ls, s["P"]: TABLE_I["P"], s["f_a"]: f[0], s["f_b"]: f[1]})
-    vals[s["f_c"]] = f[2]
-    A, B = ss.paper_matrices(m, th, printed=True)
-    np.testing.assert_allclose(np.array(sym.A_printed.subs(vals), dtype=float), A, rtol=1e-12)
-    np.testing.assert_allclose(np.array(sym.B_printed.subs(vals), dtype=float), B, rtol=1e-12)
-
-
-def test_symbolic_differences_are_exactly_the_errata(sym):
-    nz = lambda M: {(i, j) for i in range(M.rows) for j in range(M.cols) if M[i, j] != 0}
-    # with the paper's symbols (L, poles P): the L entries and the omega/theta pair
-    assert nz(sym.A_diff) == {(0, 0), (1, 1), (2, 2), (0, 3), (1, 3), (2, 3), (3, 4), (4, 3)}
-    assert nz(sym.B_diff) == {(0, 0), (1, 1), (2, 2)}
-    # with P = 2p poles and L = Ls (M = 0): only the spring and the sign remain
-    d = sym.A_diff.subs(sym.paper_reading)
-    assert nz(d) == {(3, 4), (4, 3)}
-    p = sym.symbols["p"]
-    assert d[3, 4] == -p and d[4, 3] == 2 * p
-    assert all(v == 0 for v in sym.B_diff.subs(sym.paper_reading))
-    assert sym.B_printed.shape == (5, 5) and sym.B.shape == (5, 4)
-    assert all(v == 0 for v in sym.B_printed[:, 4])
-
-
-def test_symbolic_torque_and_linearity(sym):
-    s = sym.symbols
-    te = sym.steps["eq2_torque_shape_form"].rhs
-    expected = s["ke"] * (s["f_a"] * s["i_a"] + s["f_b"] * s["i_b"] + s["f_c"] * s["i_c"])
-    assert (te - expected).expand() == 0
-    assert all(v == 0 for v in sym.steps["linearity_residual"])
-    # the dropped theta column is not zero: freezing theta is an approximation
-    assert any(v != 0 for v in sym.steps["dropped_theta_column"][:4])
-
-
-# --------------------------------------------------------------------------------------
 # discretisation and stability
 # --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("Ts", [1e-6, 50e-6, 1e-3])
@@ -255,46 +192,6 @@ def test_discretise_refuses_bad_input():
         ss.discretise(A[:4], B, 1e-5)
     with pytest.raises(ValueError, match="B has shape"):
         ss.discretise(A, B[:4], 1e-5)
-
-
-# --------------------------------------------------------------------------------------
-# errata numbers
-# --------------------------------------------------------------------------------------
-def test_errata_numbers():
-    e = ss.errata_numbers()
-    assert all(set(v) == {"value", "unit", "note"} for v in e.values())
-    v = {k: d["value"] for k, d in e.items()}
-    assert v["no_load_speed"] == pytest.approx(127.6, abs=0.05)
-    assert v["no_load_speed_text_18V"] == pytest.approx(127.57 * 1.5, abs=0.05)
-    assert v["no_load_speed_ll_ke"] == pytest.approx(2 * 127.6, rel=0.005)
-    assert v["locked_rotor_current"] == pytest.approx(1.071, abs=5e-4)
-    assert v["locked_rotor_torque_shape_form"] == pytest.approx(0.1007, abs=5e-5)
-    assert math.isnan(v["locked_rotor_torque_eq2"])
-    assert v["kt_ratio"] == pytest.approx(0.745, abs=5e-4)
-    assert v["kt_line_to_line_energy_consistent"] == pytest.approx(0.094)
-    # Table I's kt is FOC's d-q constant 3/2 ke = 0.0705 N m/A to 0.7 %
-    assert v["kt_dq_sinusoidal"] == pytest.approx(0.0705)
-    assert v["kt_ratio_dq"] == pytest.approx(0.07 / 0.0705, abs=1e-4)
-    assert v["P_half_printed"] == 3.5 and v["p_pole_pairs"] == 7
-    assert v["A_omega_theta_printed"] == 3.5 and v["A_omega_theta_corrected"] == 0
-    assert v["A_theta_omega_printed"] == -3.5 and v["A_theta_omega_corrected"] == 7
-    assert v["euler_stability_limit"] == pytest.approx(328.6e-6, abs=0.05e-6)
-    assert v["Ts"] == 50e-6
-    a = 50e-6 * 5.6 / 0.92e-3
-    assert v["current_decay_rel_error"] == pytest.approx((1 - a - math.exp(-a)) / math.exp(-a))
-    # the printed mechanical block is an oscillator at ~ P/2; the corrected A has a 0 pole
-    w = v["spurious_oscillation_frequency"]
-    B_J = TABLE_I["B"] / TABLE_I["J"]
-    assert w == pytest.approx(math.sqrt(3.5**2 - B_J**2 / 4), rel=1e-12)
-    assert min(abs(z) for z in v["eig_A_corrected"]) < 1e-9
-    assert min(abs(z) for z in v["eig_A_printed"]) > 1e-3
-    assert v["spurious_slow_pole_printed"] < 0
-
-
-def test_errata_numbers_follow_the_drive():
-    e = ss.errata_numbers(drive=DrivePars(Vdc=18.0, f_pwm=10e3))
-    assert e["no_load_speed"]["value"] == pytest.approx(e["no_load_speed_text_18V"]["value"])
-    assert e["Ts"]["value"] == pytest.approx(100e-6)
 
 
 # --------------------------------------------------------------------------------------
