@@ -114,8 +114,6 @@ print(f"Table I kt = {TABLE_I['kt']} N m/A")
 print(f"2 ke       = {kt_six_step:.4f} N m/A  (ratio {TABLE_I['kt'] / kt_six_step:.3f})")
 print(f"3/2 ke     = {kt_dq:.4f} N m/A  (ratio {TABLE_I['kt'] / kt_dq:.4f})")
 print(f"P/2 with P = {TABLE_I['P']} poles: {TABLE_I['P'] / 2} (the motor has p = {motor.p} pairs)")
-
-# %%
 # Checks: Table I's kt is far (> 20 %) from six-step's 2 ke and within 1 % of 3/2 ke;
 # the printed P/2 is not an integer.
 assert abs(TABLE_I["kt"] / kt_six_step - 1) > 0.2
@@ -177,8 +175,6 @@ sol = sp.solve([*phase_eqs, constraint], [dia, dib, dic, vn], dict=True)[0]
 on_constraint = {ic: -ia - ib}  # i_a + i_b + i_c = 0
 vn_sol = sp.simplify(sol[vn].subs(on_constraint))
 show_eqs(*phase_eqs, sp.Eq(vn, vn_sol))
-
-# %%
 # Check: the star point is the mean terminal voltage minus the mean back-EMF.
 assert sp.simplify(vn_sol - (sum(vN_s) - sum(emf)) / 3) == 0
 
@@ -243,16 +239,12 @@ assert all(sp.simplify(sum(B[k, j] for k in range(3))) == 0 for j in range(4))
 # two events (a PWM edge, a Hall commutation, a diode current reaching zero) the legs'
 # state is fixed, and each current is a first-order exponential towards `u_x / R`, where
 # `u_x = v_xN - v_n - e_x` is held. The star point is the formula derived above, over the
-# phases that conduct (`bldc_course/inverter.py`):
+# phases that conduct (`bldc_course/inverter.py`). Below it, the closed-form interval
+# (`bldc_course/plant.py`): currents first, then the torque and the mechanics, solved
+# exactly for the exponential torque.
 
 # %%
 show_code(star_point.py_func)
-
-# %% [markdown]
-# and the closed-form interval (`bldc_course/plant.py`), currents first, then the torque
-# and the mechanics, solved exactly for the exponential torque:
-
-# %%
 show_code(plant.advance.py_func)
 show_code(plant.exponential_currents.py_func)
 
@@ -554,8 +546,6 @@ print(f"current at t = tau_e = {motor.tau_e * 1e6:.1f} us: {i_at_tau / I_lr:.4f}
       f"(1 - 1/e = {1 - math.exp(-1):.4f})")  # fmt: skip
 print(f"locked-rotor torque {locked.stats['torque_mean'] * 1e3:.3f} mN m "
       f"(2 ke I = {T_start * 1e3:.3f} mN m)")  # fmt: skip
-
-# %%
 w0 = drive.Vdc / (2 * motor.ke + motor.R * motor.B / motor.ke)  # rad/s
 no_load = run_open_loop(duty=1.0, duration=0.02 if QUICK else 0.05)
 print(f"no-load speed {no_load.stats['speed_mean']:.2f} rad/s (formula {w0:.2f} rad/s, "
