@@ -603,8 +603,9 @@ def emf_torque_at(theta_e, current, motor=None, *, shape=None, n=361):
     -------
     matplotlib.figure.Figure
         Left: ``f_a, f_b, f_c`` (-) against the electrical angle (deg), the Hall sector of
-        ``theta_e`` shaded, a marker at ``theta_e``, and the total torque over the angle
-        with the same currents (mN m, right axis). Right: bars of each phase's torque
+        ``theta_e`` shaded, a marker at ``theta_e``, and the six-step torque over the
+        angle at the same line current (mN m, right axis; the currents follow the
+        sector). Right: bars of each phase's torque
         ``ke f_x i_x`` and their sum (mN m).
     """
     motor = MotorPars() if motor is None else motor
@@ -638,12 +639,18 @@ def emf_torque_at(theta_e, current, motor=None, *, shape=None, n=361):
         loc="lower left",
     )
     ax2 = ax.twinx()
-    fixed = motor.ke * (f[:, hi] - f[:, lo]) * current
-    ax2.plot(grid * _DEG, 1e3 * fixed, color="k", ls="--", lw=1, label="torque with these currents")
+    secs = np.array([hall_sector(float(g), 0) for g in grid])
+    rows = np.arange(grid.size)
+    six_step = motor.ke * (f[rows, np.asarray(HIGH)[secs]] - f[rows, np.asarray(LOW)[secs]])
+    ax2.plot(grid * _DEG, 1e3 * six_step * current, color="k", ls="--", lw=1,
+             label="six-step torque over the angle")  # fmt: skip
+    ax2.set_ylim(-1e3 * 2.4 * motor.ke * max(abs(current), 1e-6),
+                 1e3 * 2.4 * motor.ke * max(abs(current), 1e-6))  # fmt: skip
     ax2.set_ylabel("torque (mN m)")
     ax2.legend(loc="lower right", fontsize="small")
     names = [f"phase {c}" for c in PHASE_NAMES] + ["total"]
     vals = 1e3 * np.append(t_x, t_x.sum())
+    vals = np.where(np.abs(vals) < 5e-3, 0.0, vals)  # no "-0.00" for a floating phase
     axb.bar(names, vals, color=[*PHASE_COLORS, "0.3"])
     for k, v in enumerate(vals):
         axb.annotate(f"{v:.2f}", (k, v), ha="center", va="bottom" if v >= 0 else "top")
@@ -674,8 +681,9 @@ def open_loop_run(result, *, load_torque=None, t_zoom=None):
     Returns
     -------
     matplotlib.figure.Figure
-        Speed (rad/s) over the whole run; phase currents (A) and torque (mN m, with its
-        PWM-period mean if sampled finer than a period) over the final window.
+        Speed (rad/s) over the whole run; phase currents (A) and torque (mN m, with the
+        exact mean of each PWM period if sampled finer than a period) over the final
+        window.
     """
     t = np.asarray(result.t)
     zoom = 0.1 * t[-1] if t_zoom is None else float(t_zoom)
@@ -690,8 +698,15 @@ def open_loop_run(result, *, load_torque=None, t_zoom=None):
     finish(a1, TIME_LABEL, "phase current (A)", "Currents, end of the run", loc="upper right")
     a2.plot(1e3 * t[mask], 1e3 * series(result, "torque")[mask], color="0.5", lw=0.8,
             label="instantaneous")  # fmt: skip
-    a2.plot(1e3 * t[mask], 1e3 * series(result, "torque_mean")[mask], color="C3", lw=1.5,
-            label="mean over each sample step")  # fmt: skip
+    f_pwm = float(result.settings.get("drive", {}).get("f_pwm", DrivePars().f_pwm))
+    m = int(round(1.0 / (f_pwm * (t[1] - t[0]))))  # samples per PWM period
+    n_per = (t.size - 1) // m
+    if m > 1 and n_per > 0:  # exact mean of each PWM period, drawn at the period's end
+        tm = series(result, "torque_mean")[1 : 1 + n_per * m].reshape(n_per, m).mean(axis=1)
+        t_end = t[m : 1 + n_per * m : m]
+        keep = t_end >= t[-1] - zoom
+        a2.step(1e3 * t_end[keep], 1e3 * tm[keep], where="pre", color="C3", lw=1.5,
+                label="PWM-period mean")  # fmt: skip
     if load_torque is not None:
         a2.axhline(1e3 * load_torque, color="k", ls="--", lw=1, label="load")
     finish(a2, TIME_LABEL, "torque (mN m)", "Torque, end of the run", loc="upper right")
