@@ -100,7 +100,7 @@ display(Markdown("\n".join(table)))
 # * **7 poles.** An odd number of poles does not exist; the 14-magnet rotor has 7 pole
 #   *pairs*. Eq. 4's `P/2 = 3.5` is half the physical electrical-to-mechanical ratio.
 # * **12 V or 18 V.** Table I says 12 V, the text 18 V; speeds scale with it.
-# * **kt against ke.** Section 3 derives `Te = ke sum f_x i_x`: the per-phase torque
+# * **kt against ke.** Section 2 derives `Te = ke sum f_x i_x`: the per-phase torque
 #   constant *is* `ke`, and with two phases conducting (six-step) the torque per ampere of
 #   line current is `2 ke = 0.094 N m/A`. Table I's `kt = 0.07 N m/A` is neither. It is
 #   `3/2 ke = 0.0705 N m/A` to within 1 %: the constant of a sinusoidal drive in
@@ -252,7 +252,8 @@ show_code(plant.exponential_currents.py_func)
 # To compare, take the package's state derivative by advancing a tiny interval
 # `h = 0.1 ns` from a state with all three legs driven, and the derived `rhs` evaluated
 # numerically (`sympy.lambdify`). Both must agree at any state and any terminal voltages.
-# The first call compiles the numba functions it uses (a few seconds).
+# The first call compiles the numba functions it uses (a few seconds; the whole
+# simulation kernel, first run in section 6, compiles once in about 30-60 s).
 
 # %%
 H_FD = 1e-10  # s: the interval of the numerical derivative
