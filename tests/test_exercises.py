@@ -179,8 +179,8 @@ def test_every_mistakes_file_belongs_to_a_lecture():
         assert not unknown, f"{f.name} names questions lecture {nn} does not have: {unknown}"
 
 
-@pytest.mark.xfail(strict=False, reason="lectures not yet converted")
 def test_every_lecture_has_two_questions():
+    assert len(SOURCES) == 8, [s.stem for s in SOURCES]
     assert {s.stem: len(E.questions(s)) for s in SOURCES} == {
         s.stem: max(2, len(E.questions(s))) for s in SOURCES
     }
