@@ -24,12 +24,11 @@ MODULES = sorted(
     if not m.name.rsplit(".", 1)[-1].startswith("_") and m.name != "bldc_course.__main__"
 )
 #: Modules that draw or make widgets; every other one holds physics, numerics or I/O.
-PRESENTATION = {"plots", "plots.motor", "plots.speed_loop", "plots.fronts", "widgets",
-                "display"}  # fmt: skip
+PRESENTATION = {m for m in MODULES if m.split(".")[0] in ("plots", "widgets", "display")}
 
 
 def test_the_module_list_is_the_package():
-    assert {"simulate", "kernel", "defaults", "plots.fronts"} <= set(MODULES)
+    assert {"simulate", "kernel", "defaults", "plots.fronts", "widgets.gains"} <= set(MODULES)
 
 
 def _public_functions():

@@ -125,3 +125,14 @@ def test_bad_arguments():
         TuningDashboard(reading="peak")
     with pytest.raises(ValueError, match="scheme"):
         TuningDashboard(scheme="dc")
+
+
+def test_the_default_results_folder_is_the_lectures(monkeypatch):
+    from pathlib import Path
+
+    import bldc_course
+
+    dash = TuningDashboard(tune_missing=False)
+    assert (
+        dash.results == Path(bldc_course.__file__).resolve().parent.parent / "notebooks" / "results"
+    )
