@@ -1,6 +1,6 @@
 """Tests of bldc_course.linear: each one fails when the physics or the loop algebra is wrong.
 
-Reference values are derived here from the equations (DESIGN.md section 1), never copied
+Reference values are derived here from the equations (the phase model of plant.py), never copied
 from the code under test.
 """
 
@@ -40,7 +40,9 @@ def bounds(speed_pis):
 def test_six_step_full_duty_no_load_speed():
     op = lin.operating_point(lin.six_step_nlsys(M, D), u={"d": 1.0})
     assert op.x("omega") == pytest.approx(OMEGA_NL, rel=1e-9)
-    assert op.x("omega") == pytest.approx(127.6, abs=0.05)  # DESIGN.md reference figure
+    assert op.x("omega") == pytest.approx(
+        127.6, abs=0.05
+    )  # the no-load speed of the README's reference figures
     # the current only overcomes friction: 2 ke i = B omega
     assert 2 * M.ke * op.x("i") == pytest.approx(M.B * OMEGA_NL, rel=1e-9)
     assert op.y("Te") == pytest.approx(M.B * OMEGA_NL, rel=1e-9)

@@ -1,4 +1,4 @@
-"""The simulation core against the reference figures of DESIGN.md section 1.
+"""The simulation core against reference figures computed from the motor's equations.
 
 Every test here fails when the physics is wrong: a wrong current law, a missing diode,
 a wrong star point or a leaky energy account moves the figures beyond their tolerance.
