@@ -11,7 +11,7 @@ ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 APP_PORT ?= 8866
 APP_NB   := build/app/dashboard.ipynb
 
-.PHONY: all lab course app test lint browser bench notebooks clean help
+.PHONY: all lab course app test lint browser bench study notebooks clean help
 all: help
 
 help:
@@ -20,6 +20,7 @@ help:
 	@echo "make app     serve the tuning dashboard (Voila) on http://localhost:$(APP_PORT)/"
 	@echo "make test    lint (ruff) and the whole test suite, notebooks and browser included"
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
+	@echo "make study   the 20-seed study of lecture 8's claims (240 runs, about 14 min on 2 cores; resumable)"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -81,6 +82,12 @@ test: lint browser
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py --readme
+
+# Lecture 8's claims over 20 seeds: 20 seeds x 2 schemes x 3 readings of f2 x 2 references at
+# the paper's budget (10 x 30), on a Dask LocalCluster. The folder is git-ignored; a rerun
+# computes only the runs not yet in it. Lecture 8 loads its study.csv when it is there.
+study: $(STAMP)
+	$(PY) -m bldc_course study notebooks/studies/claims.json --out notebooks/results/claims-study
 
 clean:
 	rm -rf build .pytest_cache .ruff_cache notebooks/*.ipynb

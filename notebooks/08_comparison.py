@@ -22,11 +22,13 @@
 # range of solutions. We test each claim. Both schemes go on common axes; the ripple is
 # measured on its own, where the position gains play no part; the chosen solutions meet a
 # load step and a motor 20 % off its data sheet; and because one NSGA-II run is one draw
-# of a random search, every front claim is decided twice: for one run, as the paper does,
-# and across seeds. Three facts from lectures 6 and 7 frame the answers: f1 is pinned from
-# below by the speed limit, f2 is dominated by the motion's own acceleration pulses, and
-# the paper's motor has a trapezoidal back-EMF, for which FOC's sinusoidal currents are not
-# the matched drive.
+# of a random search, every front claim is decided for one run, as the paper does, and
+# across seeds; and because "THD of the torque" can be read in more than one way, the
+# claims are decided once more over 20 seeds, under three readings of f2 and two
+# references, from a study the course ships (`make study`). Three facts from lectures 6
+# and 7 frame the answers: f1 is pinned from below by the speed limit, f2 is dominated by
+# the motion's own acceleration pulses, and the paper's motor has a trapezoidal back-EMF,
+# for which FOC's sinusoidal currents are not the matched drive.
 #
 # ## Learning goals
 # After this lecture you can
@@ -39,9 +41,11 @@
 #    rejects a constant load and which one tracks a ramp;
 # 4. say how much of a front is the seed, as ranges over seeds;
 # 5. decide a paper's claim for one run and across seeds, under a stated reading of the
-#    objective, and say why a model disagrees where it does.
+#    objective, and say why a model disagrees where it does;
+# 6. decide a claim over many seeds from a study's table: the share of seeds where it
+#    holds, a bootstrap interval over the seeds, and a verdict rule stated in advance.
 #
-# **Time:** about 45 minutes.
+# **Time:** about 55 minutes.
 
 # %%
 import math
@@ -520,8 +524,9 @@ for s_, tab in seed_tab.items():
 # holds in every seed, *refuted* if in none, and otherwise *not decidable* from runs of
 # this size (the count says how split it is). All verdicts hold **under this reading of
 # f2**: a 50 Hz band split of the torque of a run on the step reference (lecture 6).
-# Another reading of the torque objective, or a smooth reference, can change them; the
-# table is built per reading, so another reading adds its own columns.
+# Another reading of the torque objective, or a smooth reference, can change them:
+# section 8 decides the front claims under two more readings and on a smooth reference,
+# over 20 seeds.
 #
 # First the figures the verdicts need: the three chosen FOC solutions (2, 4 and 6, as in
 # the paper) and six-step's boundary solutions, simulated for every seed.
@@ -733,7 +738,284 @@ assert "sinusoidal EMF: confirmed" in v["ripple"][2]
 assert "persistent: confirmed" in v["fig11"][2]
 
 # %% [markdown]
-# ## 8. Summary
+# ## 8. The claims under three readings, over 20 seeds
+#
+# Section 7 decided the claims under one reading of f2, the paper's. Two other readings of
+# "THD of the torque" are as defensible (`objectives.READINGS`), and the step reference
+# has one of its own alternatives too:
+#
+# * `band:50`: `sqrt(E_high / E_low)`, the torque's energy above 50 Hz over that below (-):
+#   the paper's reading, that of sections 1-7;
+# * `hold:0.005`: the AC RMS of the torque in the second half of each hold, the run made
+#   under a constant load of 5 mN m (N m): the gimbal's case, holding still against a load;
+# * `harmonic:6`: the RMS of the torque's sixth harmonic of the electrical angle while the
+#   motor cruises (N m): the commutation ripple itself;
+#
+# each on the paper's `steps` and on `smooth`, jerk-limited moves at half the speed limit
+# that the drive can follow, so that f1 measures tracking rather than the speed limit. The
+# study `notebooks/studies/claims.json` is that grid: 20 seeds x 2 schemes x 3 readings x 2
+# references, every run NSGA-II at the paper's budget (10 x 30), 240 runs. `make study` runs
+# it (`python -m bldc_course study notebooks/studies/claims.json --out
+# notebooks/results/claims-study`, about 14 minutes on two cores; a rerun computes only the
+# runs not yet in the folder). When its table is there this section loads it; otherwise it
+# computes a small study live, with the same code (3 seeds, 6 x 4): that shows how the
+# table is made, and decides nothing.
+
+# %%
+import json
+import platform
+import tempfile
+from collections import defaultdict
+from importlib import metadata
+from pathlib import Path
+
+import bldc_course
+from bldc_course import study
+
+NB_DIR = Path.cwd() if (Path.cwd() / "studies").is_dir() else (
+    Path(bldc_course.__file__).resolve().parents[1] / "notebooks")  # fmt: skip
+CLAIMS_SPEC = json.loads((NB_DIR / "studies" / "claims.json").read_text(encoding="utf-8"))
+STUDY_DIR = NB_DIR / "results" / "claims-study"
+LOADED = (STUDY_DIR / "study.csv").is_file()
+if LOADED:
+    spec_used = study.check_spec(CLAIMS_SPEC)
+    keys_used = [study.point_key(p) for p in study.grid(spec_used)]
+    rows_study = study.read_table(STUDY_DIR, keys_used)
+    study_note = f"the study of `make study`, loaded from {STUDY_DIR}"
+else:
+    spec_used = study.check_spec(
+        {**CLAIMS_SPEC, "name": "claims-small", "seeds": [0, 1, 2], "budgets": [[6, 4]]}
+    )
+    keys_used = [study.point_key(p) for p in study.grid(spec_used)]
+    with tempfile.TemporaryDirectory(prefix="claims-small-") as tmp:
+        info = study.run_study(spec_used, tmp, serial=True, progress=False)
+        rows_study = study.read_table(tmp, keys_used)
+    assert info["computed"] == info["total"] and not info["failed"], info
+    study_note = ("a SMALL study computed live (3 seeds, 6 x 4), which decides nothing: "
+                  "`make study` gives the 20-seed figures")  # fmt: skip
+rows_study = [r for r in rows_study if r["key"] in set(keys_used)]  # this spec's runs only
+pts = defaultdict(list)
+for r in rows_study:
+    if r["solution"] >= 0:  # -1: a run that found no feasible gains
+        pts[r["objective"], r["reference"], r["scheme"], r["seed"]].append((r["f1"], r["f2"]))
+study_fronts = {k: np.array(sorted(p)) for k, p in pts.items()}  # sorted by f1
+S_READINGS, S_REFS = spec_used["readings"], spec_used["references"]
+CASES = [(rd, ref) for rd in S_READINGS for ref in S_REFS]
+# The seeds in which every run of the grid is there (a stopped study may lack some).
+seeds = [sd for sd in spec_used["seeds"]
+         if all((rd, ref, s_, sd) in study_fronts for rd, ref in CASES
+                for s_ in ("six-step", "foc"))]  # fmt: skip
+f2_unit = {r["objective"]: r["objective_unit"] for r in rows_study}
+budget = spec_used["budgets"][0]
+print(f"{study_note}: {len({r['key'] for r in rows_study})} of {len(keys_used)} runs, "
+      f"{len(rows_study)} rows; seeds with every run: {len(seeds)}; budget "
+      f"{budget[0]} x {budget[1]}")  # fmt: skip
+
+# %% [markdown]
+# Each claim is a yes or no per seed, from that seed's two fronts (section 7's tests):
+#
+# * **lower f2**: FOC's front reaches the lower f2;
+# * **tight**: at tight tracking (requirements within 0.2 % of the best f1 both reach,
+#   section 2) FOC's best f2 is lower on most requirements;
+# * **position**: FOC's best f1 is lower;
+# * **broader**: FOC's front has the larger f1 spread *and* the larger f2 range.
+#
+# The figure is the share of the seeds in which the claim holds, with a 95 % bootstrap
+# interval over the seeds (the seeds resampled with replacement 10 000 times, numpy's
+# `default_rng(0)`, the 2.5 and 97.5 percentiles of the share). **The verdict rule:**
+# *confirmed* if the interval lies above 0.5 (the claim holds in most runs, beyond what
+# the draw of seeds explains), *refuted* if it lies below 0.5, *not decidable* if it
+# contains 0.5; with fewer than 10 seeds, no verdict. For **position** the difference must
+# also be material: a median difference in best f1 under 1 % is *not decidable*, since the
+# speed PI alone moves it by that much (section 4). This rule is looser than section 7's
+# (which confirms only what holds in every one of 8 seeds); with 20 seeds the interval
+# says how split the seeds are. When a claim holds in all n seeds, the bootstrap interval
+# is [1, 1]: a bootstrap cannot reach beyond the seeds it has. The exact binomial bound says
+# more there: n of n puts the true share above `0.025^(1/n)`, 0.83 for 20 seeds.
+#
+# The steady-state-error claims (section 7, points 4 and 7) are not in this table: the
+# study keeps each solution's gains and objectives, and the final errors need every chosen
+# solution simulated again. They are decided over 8 seeds in section 7, under the paper's
+# reading only.
+
+# %%
+N_BOOT = 10_000  # bootstrap resamples of the seeds
+MIN_SEEDS = 10  # with fewer seeds: no verdict
+MATERIAL = 0.01  # a best-f1 difference below 1 % is one the speed PI alone makes (sec. 4)
+
+
+def boot_share(holds, seed=0):
+    """Share (-) of the seeds where a claim holds, with its 95 % percentile-bootstrap
+    interval over the seeds (N_BOOT resamples, numpy's default_rng(seed))."""
+    h = np.asarray(holds, dtype=float)
+    rng = np.random.default_rng(seed)
+    boot = h[rng.integers(0, h.size, (N_BOOT, h.size))].mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return float(h.mean()), float(lo), float(hi)
+
+
+def rule(lo, hi, n):
+    """The verdict rule: from the interval [lo, hi] of a share over n seeds."""
+    if n < MIN_SEEDS:
+        return f"no verdict ({n} seeds)"
+    return "confirmed" if lo > 0.5 else "refuted" if hi < 0.5 else "not decidable"
+
+
+CLAIMS = {  # key -> (claim, test on one seed's (six-step front, FOC front))
+    "lower_f2": ("FOC lower f2", lambda a, b: b[:, 1].min() < a[:, 1].min()),
+    "tight_f2": ("tight", lambda a, b: foc_lower(a, b, TIGHT) > 0.5),
+    "position": ("position (lower f1)", lambda a, b: b[:, 0].min() < a[:, 0].min()),
+    "broader": ("broader", lambda a, b: bool(np.all(np.greater(spread(b), spread(a))))),
+}
+claims_tab, d_best_f1, low_f2 = {}, {}, {}  # (reading, reference[, claim]) -> ...
+for rd, ref in CASES:
+    A = [study_fronts[rd, ref, "six-step", sd] for sd in seeds]
+    B = [study_fronts[rd, ref, "foc", sd] for sd in seeds]
+    d_best_f1[rd, ref] = np.array([b[:, 0].min() / a[:, 0].min() - 1 for a, b in zip(A, B)])  # noqa: B905
+    low_f2[rd, ref] = [np.median([F_[:, 1].min() for F_ in AB]) for AB in (A, B)]
+    for key, (_, test) in CLAIMS.items():
+        holds = np.array([bool(test(a, b)) for a, b in zip(A, B)], dtype=bool)  # noqa: B905
+        share_, lo, hi = boot_share(holds) if len(seeds) else (math.nan,) * 3
+        verdict = rule(lo, hi, len(seeds))
+        small_d = abs(np.median(d_best_f1[rd, ref])) < MATERIAL
+        if key == "position" and verdict in ("confirmed", "refuted") and small_d:
+            verdict = "not decidable (< 1 %)"
+        claims_tab[rd, ref, key] = dict(holds=holds, share=share_, lo=lo, hi=hi, verdict=verdict)
+
+rows = ["| reading of f2 | reference | seeds | " + " | ".join(c for c, _ in CLAIMS.values())
+        + " | lowest f2, median: six-step, FOC | best f1, FOC/six-step - 1: median (range) |",
+        "|---" * (5 + len(CLAIMS)) + "|"]  # fmt: skip
+for rd, ref in CASES:
+    cells = " | ".join(
+        f"**{c['verdict']}**: {c['share']:.2f} [{c['lo']:.2f}, {c['hi']:.2f}]"
+        for c in (claims_tab[rd, ref, k] for k in CLAIMS)
+    )
+    d_ = 100 * d_best_f1[rd, ref]
+    k_, u_ = (1e3, "mN m") if f2_unit[rd] == "N m" else (1.0, f2_unit[rd])
+    rows.append(
+        f"| {rd} | {ref} | {len(seeds)} | {cells} | {k_ * low_f2[rd, ref][0]:.3g}, "
+        f"{k_ * low_f2[rd, ref][1]:.3g} {u_} | {np.median(d_):+.2f} % ({d_.min():+.2f} to "
+        f"{d_.max():+.2f} %) |"
+    )
+display(Markdown(f"*From {study_note}.* Share of seeds where the claim holds "
+                 "[95 % bootstrap interval]; the verdict by the rule above.\n\n"
+                 + "\n".join(rows)))  # fmt: skip
+
+# %% [markdown]
+# Why FOC's best f1 is lower on the smooth reference: its speed loop is wider (the refined
+# PIs of lecture 4 with FOC's current loops inside), and the search box of the position
+# PID, which scales with the speed loop's bandwidth (lecture 6), reaches further; on the
+# smooth reference both fronts' fast ends sit near the top of their box in `kp`.
+
+# %%
+boxes = {s_: default_position_bounds(s_) for s_ in ("six-step", "foc")}
+best_kp = {}  # (reading, reference, scheme, seed) -> (best f1, its kp)
+for r in rows_study:
+    k_ = (r["objective"], r["reference"], r["scheme"], r["seed"])
+    if r["solution"] >= 0 and (k_ not in best_kp or r["f1"] < best_kp[k_][0]):
+        best_kp[k_] = (r["f1"], r["kp"])
+kp_top = {  # the best-f1 solution's kp over the box's top, median over the seeds (-)
+    (rd, ref, s_): np.median([best_kp[rd, ref, s_, sd][1] for sd in seeds]) / b.kp[1]
+    for rd, ref in CASES
+    for s_, b in boxes.items()
+}
+for s_, b in boxes.items():
+    print(f"{s_:8s}: speed-loop bandwidth {b.speed_bandwidth_hz:.0f} Hz, box kp up to "
+          f"{b.kp[1]:.0f} 1/s; best-f1 kp / box top, median over seeds: "
+          + ", ".join(f"{rd} {ref} {kp_top[rd, ref, s_]:.2f}" for rd, ref in CASES))  # fmt: skip
+
+# %%
+# Checks: the table says what its numbers say. Each share is the mean of its seeds' yes
+# and no, inside its interval; a claim that holds in all seeds or in none has an interval
+# of one point; each verdict follows the rule. The live small study has every run.
+if not LOADED:
+    assert len(seeds) == len(spec_used["seeds"]), "the small study lacks runs"
+for (rd, ref, key), c in claims_tab.items():
+    h = c["holds"]
+    assert h.shape == (len(seeds),) and c["share"] == h.mean(), (rd, ref, key)
+    assert 0.0 <= c["lo"] <= c["share"] <= c["hi"] <= 1.0, (rd, ref, key)
+    if h.all() or not h.any():
+        assert c["lo"] == c["hi"] == c["share"], (rd, ref, key)
+    v = c["verdict"]
+    if len(seeds) < MIN_SEEDS:
+        assert v.startswith("no verdict"), (rd, ref, key)
+    elif key == "position" and abs(np.median(d_best_f1[rd, ref])) < MATERIAL:
+        assert v.startswith("not decidable"), (rd, ref, key)
+    else:
+        assert v == ("confirmed" if c["lo"] > 0.5 else "refuted" if c["hi"] < 0.5
+                     else "not decidable"), (rd, ref, key)  # fmt: skip
+# The study's paper-reading runs are this lecture's own (section 1: the same problem, the
+# same seeds): where the budget and the machine and versions match, the fronts are equal to
+# the bit.
+here = (platform.node(), np.__version__, metadata.version("pymoo"))
+same = LOADED and not QUICK and budget == [POP, N_GEN]
+same = same and all((r["machine"], r["numpy"], r["pymoo"]) == here for r in rows_study)
+if same:
+    both = sorted(set(SEEDS) & set(seeds))
+    for s_ in ("six-step", "foc"):
+        for sd in both:
+            assert np.array_equal(study_fronts["band:50", "steps", s_, sd], fronts[s_, sd][1])
+    print(f"the study's band:50 steps fronts of seeds {both} equal section 1's, to the bit")
+else:
+    print("section 1's fronts not compared with the study's (another budget, machine or "
+          "numpy/pymoo, or the small study)")
+
+# %% [markdown]
+# What the 20-seed study shows (`make study`; the live small study decides nothing):
+#
+# 1. **Lower torque distortion** depends on the reading. Under the paper's reading on the
+#    step reference it is *not decidable*: FOC's front reaches the lower f2 in half the
+#    seeds, 0.50 [0.30, 0.70], as section 7 found over 8; at tight tracking FOC is lower,
+#    0.95 [0.85, 1.00], *confirmed*. On the smooth reference the band split sees FOC lower
+#    in 19 of 20 seeds, *confirmed*. Read as the ripple in the holds under a load
+#    (`hold:0.005`), FOC is lower in every seed on both references, half six-step's
+#    (0.21 against 0.42 mN m): *confirmed*. Read as the sixth harmonic while cruising
+#    (`harmonic:6`), six-step is lower in every seed on both references, 0.00 [0.00,
+#    0.00]: *refuted*: on the paper's trapezoidal-EMF motor FOC's sinusoidal currents make
+#    a sixth harmonic of their own (section 3, lecture 7). At tight tracking on the smooth
+#    reference FOC's is the lower all the same: its front reaches six-step's best f1 with
+#    tracking to spare, and six-step gets its low harmonic only on its slow solutions.
+# 2. **Superior position control.** FOC's best f1 is lower in every seed under every
+#    reading. On the step reference by 0.2-0.7 %, which the speed PI alone reverses
+#    (section 4): *not decidable*. On the smooth reference, where f1 measures tracking,
+#    by 17-33 %: *confirmed*, for the drives as designed, the speed loop included: FOC's
+#    is 1.6 times wider and its fast end sits near the top of a box that reaches 1.4 times
+#    six-step's `kp`. This study does not separate the commutation scheme from the speed
+#    loop under it.
+# 3. **Broader front.** *Refuted* under five of the six pairs (FOC broader in 0 to 20 % of
+#    the seeds); *not decidable* for the sixth harmonic on steps, 0.40 [0.20, 0.60].
+#
+# Every verdict of section 7 is one of the `band:50`, `steps` row; the other five rows are
+# other questions a reader of the paper may have meant.
+
+# %%
+# Checks, on the 20-seed study only (a small one decides nothing): the findings above.
+if len(seeds) >= 20:
+    T = claims_tab
+    c = T["band:50", "steps", "lower_f2"]
+    assert c["lo"] < 0.5 < c["hi"] and c["verdict"] == "not decidable"  # point 1
+    assert T["band:50", "steps", "tight_f2"]["verdict"] == "confirmed"
+    assert T["band:50", "smooth", "lower_f2"]["verdict"] == "confirmed"
+    assert T["harmonic:6", "smooth", "tight_f2"]["verdict"] == "confirmed"
+    for ref in S_REFS:
+        assert T["hold:0.005", ref, "lower_f2"]["holds"].all()  # FOC lower in every seed
+        assert not T["harmonic:6", ref, "lower_f2"]["holds"].any()  # six-step lower in every
+        for rd in S_READINGS:  # point 2
+            assert T[rd, ref, "position"]["holds"].all(), (rd, ref)
+            d_ = np.median(d_best_f1[rd, ref])
+            if ref == "steps":
+                assert -MATERIAL < d_ < 0 and T[rd, ref, "position"]["verdict"].startswith("not")
+            else:
+                assert d_ < -0.1 and T[rd, ref, "position"]["verdict"] == "confirmed", (rd, ref)
+                assert kp_top[rd, ref, "six-step"] > 0.9 and kp_top[rd, ref, "foc"] > 0.9
+    broader_v = [T[rd, ref, "broader"]["verdict"] for rd, ref in CASES]  # point 3
+    assert broader_v.count("refuted") == 5 and "confirmed" not in broader_v
+    assert T["harmonic:6", "steps", "broader"]["verdict"] == "not decidable"
+    assert boxes["foc"].speed_bandwidth_hz > 1.5 * boxes["six-step"].speed_bandwidth_hz
+    assert boxes["foc"].kp[1] > 1.35 * boxes["six-step"].kp[1]
+
+# %% [markdown]
+# ## 9. Summary
 #
 # * On common axes the two schemes' fronts start on the same speed-limit floor of f1; the
 #   best f1 differ by less than 1 %, with a sign that follows the speed PI: "better
@@ -748,6 +1030,12 @@ assert "persistent: confirmed" in v["fig11"][2]
 # * One NSGA-II run of the paper's size is one draw: the best f1 is reproducible across
 #   seeds, the lowest f2 and the breadth are not. Claims about a front's shape are decided
 #   across seeds, and, like every verdict here, under a stated reading of f2.
+# * Over 20 seeds (`make study`) the verdicts follow the reading. FOC's lower distortion
+#   is not decidable under the paper's reading on steps (0.50 [0.30, 0.70] of the seeds),
+#   confirmed for the ripple in a loaded hold (every seed) and refuted for the sixth
+#   harmonic while cruising (no seed). Its better position control is confirmed only on a
+#   reference the drive can follow (17-33 % lower f1, its wider speed loop included); the
+#   broader front is refuted or not decidable under every reading.
 #
 # ## References
 #
@@ -760,7 +1048,10 @@ assert "persistent: confirmed" in v["fig11"][2]
 #   torque ripple of PMSM and BLDC drives.
 # * Åström & Murray, *Feedback Systems* (2nd ed.): disturbance rejection and integral
 #   action (the internal model principle).
-# * The pymoo documentation (`NSGA2`, `minimize`, `Problem`).
+# * Efron & Tibshirani, *An Introduction to the Bootstrap* (Chapman & Hall 1993):
+#   percentile intervals (section 8).
+# * The pymoo documentation (`NSGA2`, `minimize`, `Problem`); the Dask distributed
+#   documentation (`LocalCluster`, `Client`: what `python -m bldc_course study` runs on).
 #
 # Next: the course ends here. Lectures 1-8 together: the motor model, the power stage,
 # linearisation, the speed loop, NSGA-II, the six-step front, FOC, and this comparison.
