@@ -776,38 +776,45 @@ NB_DIR = Path.cwd() if (Path.cwd() / "studies").is_dir() else (
     Path(bldc_course.__file__).resolve().parents[1] / "notebooks")  # fmt: skip
 CLAIMS_SPEC = json.loads((NB_DIR / "studies" / "claims.json").read_text(encoding="utf-8"))
 STUDY_DIR = NB_DIR / "results" / "claims-study"
-LOADED = (STUDY_DIR / "study.csv").is_file()
-if LOADED:
+
+
+def study_rows(spec, folder):
+    """A study's rows of the spec's runs (read_table), and its fronts per (reading,
+    reference, scheme, seed), sorted by f1, and the seeds in which every run is there."""
+    keys = [study.point_key(p) for p in study.grid(spec)]
+    rows_ = [r for r in study.read_table(folder, keys) if r["key"] in set(keys)]
+    pts = defaultdict(list)
+    for r in rows_:
+        if r["solution"] >= 0:  # -1: a run that found no feasible gains
+            pts[r["objective"], r["reference"], r["scheme"], r["seed"]].append((r["f1"], r["f2"]))
+    fr = {k: np.array(sorted(p)) for k, p in pts.items()}
+    cases = [(rd, ref) for rd in spec["readings"] for ref in spec["references"]]
+    sds = [sd for sd in spec["seeds"] if all((rd, ref, s_, sd) in fr for rd, ref in cases
+                                             for s_ in ("six-step", "foc"))]  # fmt: skip
+    return rows_, fr, sds, len(keys)
+
+
+LOADED = False
+if (STUDY_DIR / "study.csv").is_file():
     spec_used = study.check_spec(CLAIMS_SPEC)
-    keys_used = [study.point_key(p) for p in study.grid(spec_used)]
-    rows_study = study.read_table(STUDY_DIR, keys_used)
+    rows_study, study_fronts, seeds, n_runs = study_rows(spec_used, STUDY_DIR)
+    LOADED = bool(seeds)  # a study stopped before one seed was complete: the small one
     study_note = f"the study of `make study`, loaded from {STUDY_DIR}"
-else:
+if not LOADED:
     spec_used = study.check_spec(
         {**CLAIMS_SPEC, "name": "claims-small", "seeds": [0, 1, 2], "budgets": [[6, 4]]}
     )
-    keys_used = [study.point_key(p) for p in study.grid(spec_used)]
     with tempfile.TemporaryDirectory(prefix="claims-small-") as tmp:
         info = study.run_study(spec_used, tmp, serial=True, progress=False)
-        rows_study = study.read_table(tmp, keys_used)
+        rows_study, study_fronts, seeds, n_runs = study_rows(spec_used, tmp)
     assert info["computed"] == info["total"] and not info["failed"], info
     study_note = ("a SMALL study computed live (3 seeds, 6 x 4), which decides nothing: "
                   "`make study` gives the 20-seed figures")  # fmt: skip
-rows_study = [r for r in rows_study if r["key"] in set(keys_used)]  # this spec's runs only
-pts = defaultdict(list)
-for r in rows_study:
-    if r["solution"] >= 0:  # -1: a run that found no feasible gains
-        pts[r["objective"], r["reference"], r["scheme"], r["seed"]].append((r["f1"], r["f2"]))
-study_fronts = {k: np.array(sorted(p)) for k, p in pts.items()}  # sorted by f1
 S_READINGS, S_REFS = spec_used["readings"], spec_used["references"]
 CASES = [(rd, ref) for rd in S_READINGS for ref in S_REFS]
-# The seeds in which every run of the grid is there (a stopped study may lack some).
-seeds = [sd for sd in spec_used["seeds"]
-         if all((rd, ref, s_, sd) in study_fronts for rd, ref in CASES
-                for s_ in ("six-step", "foc"))]  # fmt: skip
 f2_unit = {r["objective"]: r["objective_unit"] for r in rows_study}
 budget = spec_used["budgets"][0]
-print(f"{study_note}: {len({r['key'] for r in rows_study})} of {len(keys_used)} runs, "
+print(f"{study_note}: {len({r['key'] for r in rows_study})} of {n_runs} runs, "
       f"{len(rows_study)} rows; seeds with every run: {len(seeds)}; budget "
       f"{budget[0]} x {budget[1]}")  # fmt: skip
 
