@@ -992,8 +992,10 @@ else:
 # 3. **Broader front.** *Refuted* under five of the six pairs (FOC broader in 0 to 20 % of
 #    the seeds); *not decidable* for the sixth harmonic on steps, 0.40 [0.20, 0.60].
 #
-# Every verdict of section 7 is one of the `band:50`, `steps` row; the other five rows are
-# other questions a reader of the paper may have meant.
+# Section 7's front verdicts belong to the `band:50`, `steps` row (the paper's reading),
+# over 8 seeds and under its stricter every-seed rule; the other five rows are the other
+# questions a reader of the paper may have meant by "torque distortion" and "position
+# control".
 
 # %%
 # Checks, on the 20-seed study only (a small one decides nothing): the findings above.
