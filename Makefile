@@ -11,7 +11,7 @@ ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 APP_PORT ?= 8866
 APP_NB   := build/app/dashboard.ipynb
 
-.PHONY: all lab course app test lint browser bench notebooks clean help student grade
+.PHONY: all lab course app test lint browser bench study notebooks clean help student grade
 all: help
 
 help:
@@ -22,6 +22,7 @@ help:
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
 	@echo "make student student notebooks (solutions stripped) and autograders under build/"
 	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv (FULL=1: full runs)"
+	@echo "make study   the 20-seed study of lecture 8's claims (240 runs, about 14 min on 2 cores; resumable)"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -90,6 +91,12 @@ grade: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py --readme
+
+# Lecture 8's claims over 20 seeds: 20 seeds x 2 schemes x 3 readings of f2 x 2 references at
+# the paper's budget (10 x 30), on a Dask LocalCluster. The folder is git-ignored; a rerun
+# computes only the runs not yet in it. Lecture 8 loads its study.csv when it is there.
+study: $(STAMP)
+	$(PY) -m bldc_course study notebooks/studies/claims.json --out notebooks/results/claims-study
 
 clean:
 	rm -rf build .pytest_cache .ruff_cache notebooks/*.ipynb
