@@ -48,6 +48,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from .checks import check_positive
 from .params import MotorPars
 from .plant import back_emf_shape
 
@@ -76,15 +77,6 @@ _METHODS = ("euler", "zoh")
 def _check_motor(motor):
     if not isinstance(motor, MotorPars):
         raise TypeError(f"motor = {motor!r}: must be a MotorPars instance")
-
-
-def _check_positive_finite(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} = {value!r}: must be a real number > 0 (s)")
-    v = float(value)
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} = {value!r}: allowed is a finite {name} > 0")
-    return v
 
 
 def _check_theta(theta_e):
@@ -152,7 +144,7 @@ def paper_matrices(motor, theta_e, *, printed=True, L=None):
     th = _check_theta(theta_e)
     f = back_emf_shape(th, motor.emf_shape)
     if printed:
-        ind = motor.Ls if L is None else _check_positive_finite("L", L)
+        ind = motor.Ls if L is None else check_positive("L", L)
         half_P = motor.p / 2.0  # the paper's P/2 with P = 7 read as poles
         theta_from_omega = -half_P
         omega_from_theta = half_P
@@ -231,7 +223,7 @@ def discretise(A, B, Ts, method="euler"):
         entries, ``Ts`` not finite and > 0, or an unknown ``method``.
     """
     A, B = _check_AB(A, B)
-    Ts = _check_positive_finite("Ts", Ts)
+    Ts = check_positive("Ts", Ts)
     _check_method(method)
     n, m = B.shape
     if method == "euler":
@@ -343,7 +335,7 @@ def simulate_statespace(motor, x0, u, Ts, n, method="euler", *, printed=False, l
         nonzero initial speed.
     """
     _check_motor(motor)
-    Ts = _check_positive_finite("Ts", Ts)
+    Ts = check_positive("Ts", Ts)
     _check_method(method)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n = {n!r}: allowed is a whole number of steps >= 1")
