@@ -352,7 +352,7 @@ def test_a_folder_of_three_notebooks_gives_the_expected_table(graded):
 def test_grade_refuses_a_folder_it_cannot_grade(graded, tmp_path):
     out, _ = graded
     (tmp_path / "subs").mkdir()
-    nbformat.write(nbformat.v4.new_notebook(), tmp_path / "subs" / "03_speed_loop.ipynb")
+    nbformat.write(nbformat.v4.new_notebook(), tmp_path / "subs" / "99_no_lecture.ipynb")
     for folder, autograder, says in [
         (tmp_path / "nowhere", out / "autograder", "is not a folder"),
         (out / "autograder", out / "autograder", "no .ipynb notebook"),
@@ -364,9 +364,11 @@ def test_grade_refuses_a_folder_it_cannot_grade(graded, tmp_path):
            "--autograder", str(out / "autograder"), "--csv", str(tmp_path / "g.csv")]  # fmt: skip
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    assert r.stderr.strip() == (
-        "error: 03_speed_loop.ipynb matches no lecture: names start with one of 00_fixture"
-    )
+    said = r.stderr.strip()
+    assert "\n" not in said, said
+    # the autograder folder may hold the real lectures' too (built by the tests above)
+    assert said.startswith("error: 99_no_lecture.ipynb matches no lecture: names start with ")
+    assert "00_fixture" in said.split("one of ", 1)[1]
     assert not (tmp_path / "g.csv").exists()
 
 
