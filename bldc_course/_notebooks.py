@@ -246,6 +246,13 @@ def static_widgets(nb) -> int:
     return replaced
 
 
+#: MathJax settings for the copied MathJax: the package ships the STIX-Web fonts only.
+_MATHJAX_LOCAL = """MathJax.Hub.Config({"HTML-CSS": {availableFonts: [], preferredFont: null,
+  webFont: "STIX-Web", imageFont: null}});
+MathJax.Ajax.loadComplete("[MathJax]/config/local/bldc_course.js");
+"""
+
+
 def _offline_mathjax(out: Path) -> str:
     """Copy MathJax (the jupyter-server-mathjax package's) next to the pages: the HTML
     then renders equations without a network.  Returns the URL the pages load it from."""
@@ -255,7 +262,26 @@ def _offline_mathjax(out: Path) -> str:
 
     src = Path(jupyter_server_mathjax.__file__).resolve().parent / "static"
     shutil.copytree(src, out / "mathjax", dirs_exist_ok=True)
-    return "mathjax/MathJax.js?config=TeX-AMS_CHTML-full,Safe"
+    local = out / "mathjax" / "config" / "local"
+    local.mkdir(parents=True, exist_ok=True)
+    (local / "bldc_course.js").write_text(_MATHJAX_LOCAL, encoding="utf-8")
+    # the configurations it ships, then the fonts it ships
+    return "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe,local/bldc_course"
+
+
+def _offline_require(out: Path) -> str | None:
+    """Copy require.js (the one Voila ships) next to the pages, which nbconvert's
+    template loads from a CDN otherwise; returns its URL, or None when not found."""
+    import shutil
+
+    from jupyter_core.paths import jupyter_path
+
+    for folder in jupyter_path("voila", "templates", "base", "static"):
+        src = Path(folder) / "require.min.js"
+        if src.is_file():
+            shutil.copy(src, out / "require.min.js")
+            return "require.min.js"
+    return None
 
 
 def build_html(out: Path, quick: bool = False) -> list[tuple[str, float]]:
@@ -264,6 +290,9 @@ def build_html(out: Path, quick: bool = False) -> list[tuple[str, float]]:
 
     out.mkdir(parents=True, exist_ok=True)
     exporter = HTMLExporter(mathjax_url=_offline_mathjax(out))
+    require = _offline_require(out)
+    if require is not None:
+        exporter.require_js_url = require
     done = []
     for src in notebook_sources():
         t0 = time.perf_counter()

@@ -8,6 +8,7 @@ import pytest
 from bldc_course._notebooks import (
     WIDGET_VIEW,
     _offline_mathjax,
+    _offline_require,
     course_page,
     execute,
     lecture_card,
@@ -67,6 +68,8 @@ def test_the_html_loads_mathjax_from_beside_the_pages(tmp_path):
 
     url = _offline_mathjax(tmp_path)
     assert (tmp_path / url.split("?")[0]).is_file()
+    for config in url.split("config=")[1].split(","):  # each configuration MathJax loads
+        assert (tmp_path / "mathjax" / "config" / f"{config}.js").is_file(), config
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("$\\omega = k_e$")])
     body, _ = HTMLExporter(mathjax_url=url).from_notebook_node(nb)
     scripts = re.findall(r'<script[^>]+src="([^"]+)"', body)
@@ -93,3 +96,14 @@ def test_show_code_drops_the_docstring_and_nothing_else(capsys):
     show_code(_undocumented)
     out = capsys.readouterr().out
     assert "y = x * 2" in out and "return y + 1" in out
+
+
+def test_the_html_loads_require_js_from_beside_the_pages(tmp_path):
+    from nbconvert import HTMLExporter
+
+    url = _offline_require(tmp_path)
+    assert url is not None and (tmp_path / url).is_file()
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1")])
+    body, _ = HTMLExporter(require_js_url=url).from_notebook_node(nb)
+    scripts = re.findall(r'<script[^>]+src="([^"]+)"', body)
+    assert url in scripts and not any("require" in s and s.startswith("http") for s in scripts)
