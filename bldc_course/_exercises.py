@@ -165,7 +165,7 @@ def _master(source: Path):
         "check_all_cell": False,
         "export_cell": False,
         "tests": {"files": False, "ok_format": True},
-        "generate": {"plugins": [f"{__name__}.SavedRuns"]},
+        "generate": {"plugins": ["bldc_course._exercises.SavedRuns"]},
     }
     for q in qs:
         cfg = {**q.config}
@@ -389,6 +389,8 @@ def _main(argv=None):
     sub = ap.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("student", help="write build/student and build/autograder")
     s.add_argument("--out", default="build")
+    s.add_argument("--source", action="append", type=Path,
+                   help="a lecture source (repeatable; default notebooks/NN_*.py)")  # fmt: skip
     g = sub.add_parser("grade", help="grade a folder of filled-in student notebooks")
     g.add_argument("submissions")
     g.add_argument("--autograder", default="build/autograder")
@@ -397,7 +399,7 @@ def _main(argv=None):
     a = ap.parse_args(argv)
     try:
         if a.cmd == "student":
-            built = build(Path(a.out))
+            built = build(Path(a.out), a.source)
             for name in built:
                 print(f"{a.out}/student/{name}.ipynb, {a.out}/autograder/{name}.zip")
             if not built:

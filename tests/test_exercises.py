@@ -386,3 +386,13 @@ def test_a_notebook_that_cannot_be_graded_scores_zero_with_the_reason(graded, tm
         "0.0", "0.0", "0.0", "3.0"
     ]  # fmt: skip
     assert row["error"], "no reason given"
+
+
+def test_make_students_command_builds_in_a_fresh_process(tmp_path):
+    """``make student`` runs this module as ``__main__``: otter must still find its plugin."""
+    cmd = [sys.executable, "-m", "bldc_course._exercises", "student", "--out", str(tmp_path),
+           "--source", str(FIXTURE)]  # fmt: skip
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert (tmp_path / "student" / "00_fixture.ipynb").is_file()
+    assert (tmp_path / "autograder" / "00_fixture.zip").is_file()
