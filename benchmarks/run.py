@@ -410,7 +410,7 @@ def bench_tuning(results):
 
 #: The study-throughput job: seeds x both schemes, pop x gen, the default reference.
 STUDY_SEEDS = int(os.environ.get("BENCH_STUDY_SEEDS", "6"))
-STUDY_BUDGET = [int(v) for v in os.environ.get("BENCH_STUDY_BUDGET", "10,5").split(",")]
+STUDY_BUDGET = [int(v) for v in os.environ.get("BENCH_STUDY_BUDGET", "10,30").split(",")]
 
 
 def _warm_worker():

@@ -571,6 +571,18 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, serial=Fa
             "failed": errors, "table": table, "rows": n_rows}  # fmt: skip
 
 
+def _run_point_on_one_core(point):
+    """:func:`run_point` with numba's parallel batches on one thread: a study runs one
+    tuning run per worker, so a run's batch must not spread over the cores the other
+    workers use. Set in the task, not through ``NUMBA_NUM_THREADS``: a worker process that
+    re-imports the caller's main module has imported numba before the nanny sets its
+    environment. The results do not depend on it (a batch equals its rows run alone)."""
+    import numba
+
+    numba.set_num_threads(1)
+    return run_point(point)
+
+
 def _run_distributed(todo, store, failed, workers, scheduler, client):
     from distributed import Client, LocalCluster, as_completed
 
@@ -591,7 +603,8 @@ def _run_distributed(todo, store, failed, workers, scheduler, client):
         by_key = {}
         futures = []
         for k, p in todo:  # the run's key is the task's: one task per run, however resubmitted
-            fut = client.submit(run_point, copy.deepcopy(p), key=f"bldc-run-{k}", pure=False)
+            fut = client.submit(_run_point_on_one_core, copy.deepcopy(p), key=f"bldc-run-{k}",
+                                pure=False)  # fmt: skip
             by_key[fut.key] = p
             futures.append(fut)
         for fut in as_completed(futures):
