@@ -22,7 +22,7 @@ help:
 	@echo "make bench   speed benchmarks (wall time per simulated second)"
 	@echo "make student student notebooks (solutions stripped) and autograders under build/"
 	@echo "make grade SUBMISSIONS=dir   grade dir/NN_name*.ipynb, write build/grades.csv (FULL=1: full runs)"
-	@echo "make study   the 20-seed study of lecture 8's claims (240 runs, about 14 min on 2 cores; resumable)"
+	@echo "make study   the 20-seed study of lecture 8's claims (240 runs, about 3.5 min on 2 cores; resumable)"
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)

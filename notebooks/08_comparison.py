@@ -756,7 +756,7 @@ assert "persistent: confirmed" in v["fig11"][2]
 # study `notebooks/studies/claims.json` is that grid: 20 seeds x 2 schemes x 3 readings x 2
 # references, every run NSGA-II at the paper's budget (10 x 30), 240 runs. `make study` runs
 # it (`python -m bldc_course study notebooks/studies/claims.json --out
-# notebooks/results/claims-study`, about 14 minutes on two cores; a rerun computes only the
+# notebooks/results/claims-study`, about 3.5 minutes on two cores; a rerun computes only the
 # runs not yet in the folder). When its table is there this section loads it; otherwise it
 # computes a small study live, with the same code (3 seeds, 6 x 4): that shows how the
 # table is made, and decides nothing.
