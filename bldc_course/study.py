@@ -17,8 +17,10 @@ The study folder::
     DIR/specs/<hash>.json  every spec run on the folder
     DIR/study.csv          the tidy table: every run's rows merged (rewritten on each study)
 
-``key`` is a hash of the run's spec point (:func:`point_key`): a run whose row file exists
-is done and is not run again, so a study stopped part-way (Ctrl-C, a lost machine) resumes
+``key`` is a hash of the run's spec point and of the code that computes it
+(:func:`point_key`, :func:`code_fingerprint`): a run whose row file exists is done and is
+not run again, while a run made by other code (an edited model, another numba) is not
+taken for it, so a study stopped part-way (Ctrl-C, a lost machine) resumes
 where it stopped, and a spec that grows runs only its new points. A row file is published
 by one hard link of a complete, fsync'ed temporary file: it is there whole or not at all,
 and a second copy of a run (Dask retrying a task whose worker was lost after all) finds it
@@ -54,6 +56,7 @@ __all__ = [
     "check_spec",
     "grid",
     "point_key",
+    "code_fingerprint",
     "run_point",
     "run_study",
     "read_table",
@@ -236,15 +239,44 @@ def grid(spec):
     return pts
 
 
-def point_key(point):
-    """Hash (16 hex digits) of a spec point: what identifies a run in the table.
+#: What does not decide a run's numbers: presentation and course tooling.
+_NOT_PHYSICS = ("plots", "widgets", "display.py", "cli.py", "__main__.py", "_notebooks.py",
+                "_exercises.py")  # fmt: skip
+
+
+def code_fingerprint():
+    """Hash (16 hex digits) of the code that computes a run: the package's source files
+    (all but plots, widgets and tooling), the shipped default gains, and the numba,
+    numpy and pymoo versions. An edit to the model changes it, so a resumed study does not
+    mix rows of two models."""
+    import numba
+    import numpy
+    import pymoo
+
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256(f"{numba.__version__} {numpy.__version__} {pymoo.__version__}".encode())
+    files = sorted(here.rglob("*.py")) + [here / "defaults.json"]
+    for f in files:
+        rel = f.relative_to(here).as_posix()
+        if rel.split("/")[0] in _NOT_PHYSICS or not f.is_file():
+            continue
+        h.update(rel.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def point_key(point, code=None):
+    """Hash (16 hex digits) of a spec point and the code: what identifies a run in the table.
 
     Parameters
     ----------
     point : dict
         A point of :func:`grid` (its canonical JSON, keys sorted, is hashed).
+    code : str, optional
+        The code's fingerprint; default :func:`code_fingerprint` of this checkout.
     """
-    text = json.dumps(point, sort_keys=True, separators=(",", ":"))
+    code = code_fingerprint() if code is None else code
+    text = json.dumps({"point": point, "code": code}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -524,7 +556,8 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, serial=Fa
     spec = check_spec(spec)
     folder = _prepare(out, spec)
     points = grid(spec)
-    keys = [point_key(p) for p in points]
+    code = code_fingerprint()
+    keys = [point_key(p, code) for p in points]
     done = {p.stem for p in (folder / "runs").glob("*.csv")}
     todo = [(k, p) for k, p in zip(keys, points, strict=True) if k not in done]
     say = (lambda s: print(s, file=sys.stderr, flush=True)) if progress is True else (

@@ -239,3 +239,14 @@ def test_cli_study_on_a_running_scheduler(tmp_path):
         client.close()
         cluster.close()
     assert len(study.read_table(tmp_path / "out")) >= 1
+
+
+def test_a_run_of_other_code_is_not_taken_for_this_one(monkeypatch):
+    """The key holds the code's fingerprint: an edited model does not resume an old study."""
+    point = study.grid(TINY)[0]
+    here = study.code_fingerprint()
+    assert len(here) == 16 and here == study.code_fingerprint()
+    assert study.point_key(point) == study.point_key(point, here)
+    assert study.point_key(point, "0" * 16) != study.point_key(point, here)
+    monkeypatch.setattr(study, "code_fingerprint", lambda: "f" * 16)
+    assert study.point_key(point) == study.point_key(point, "f" * 16)
