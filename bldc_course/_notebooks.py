@@ -80,12 +80,31 @@ def changes(before: dict | None, after: dict | None) -> list[str]:
     return sorted(p for p in before.keys() | after.keys() if before.get(p) != after.get(p))
 
 
-def execute(source: Path, quick: bool = True, timeout: int = 300):
+def execute(source: Path, quick: bool = True, timeout: int = 300, retries: int = 1):
     """Execute one notebook source in a fresh kernel; returns the executed notebook.
 
     Raises ``nbclient.exceptions.CellExecutionError`` (with the failing cell and its
-    traceback) when a cell fails, including a failed ``assert`` of a lecture claim.
+    traceback) when a cell fails, including a failed ``assert`` of a lecture claim. A cell
+    with no reply within ``timeout`` s makes the whole notebook run again in a fresh kernel,
+    up to ``retries`` times, saying so on stderr: ipykernel now and then loses an execute
+    reply under nbclient, and both sides then wait, idle; a cell that really hangs times
+    out every time and fails.
     """
+    import nbclient
+
+    for attempt in range(retries + 1):
+        try:
+            return _execute_once(source, quick, timeout)
+        except nbclient.exceptions.CellTimeoutError as err:
+            if attempt == retries:
+                raise
+            first = " ".join(str(err).split())[:160]
+            print(f"{Path(source).name}: no reply within {timeout} s ({first}); running it "
+                  "again in a fresh kernel", file=sys.stderr, flush=True)  # fmt: skip
+    raise AssertionError("unreachable")
+
+
+def _execute_once(source, quick, timeout):
     import jupytext
     import nbclient
 
@@ -98,7 +117,7 @@ def execute(source: Path, quick: bool = True, timeout: int = 300):
             nb,
             timeout=timeout,
             kernel_name="python3",
-            resources={"metadata": {"path": str(source.parent)}},
+            resources={"metadata": {"path": str(Path(source).parent)}},
         )
         client.execute()
     finally:

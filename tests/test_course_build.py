@@ -107,3 +107,22 @@ def test_the_html_loads_require_js_from_beside_the_pages(tmp_path):
     body, _ = HTMLExporter(require_js_url=url).from_notebook_node(nb)
     scripts = re.findall(r'<script[^>]+src="([^"]+)"', body)
     assert url in scripts and not any("require" in s and s.startswith("http") for s in scripts)
+
+
+def test_a_cell_without_a_reply_runs_the_notebook_again_once(tmp_path, capsys):
+    """A lost reply (or a hang) times out; the notebook runs again in a fresh kernel, and a
+    cell that hangs every time still fails."""
+    import nbclient
+
+    flag = tmp_path / "ran_once"
+    src = tmp_path / "hang.py"
+    src.write_text("# %%\nimport pathlib, time\nflag = pathlib.Path(%r)\n"
+                   "if not flag.exists():\n    flag.touch()\n    time.sleep(60)\n"
+                   "x = 1\n" % str(flag), encoding="utf-8")  # fmt: skip
+    nb = execute(src, quick=True, timeout=5)
+    assert flag.exists() and not any(o.get("output_type") == "error" for o in nb.cells[0].outputs)
+    assert "running it again in a fresh kernel" in capsys.readouterr().err
+    hang = tmp_path / "always.py"
+    hang.write_text("# %%\nimport time\ntime.sleep(60)\n", encoding="utf-8")
+    with pytest.raises(nbclient.exceptions.CellTimeoutError):
+        execute(hang, quick=True, timeout=3, retries=1)

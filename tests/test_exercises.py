@@ -99,7 +99,7 @@ def _bldc_why(report):
 """
 
 
-def run_with_mistakes(source, mistakes, tests, timeout=600):
+def run_with_mistakes(source, mistakes, tests, timeout=240):
     """Run the lecture once, quick; at each question grade each mistake, then the solution.
 
     Before the solution cell, each mistake runs in its place and otter's tests of the
