@@ -514,7 +514,7 @@ def _step_error(Ts):
 
 
 _Ts = float(my_euler_step)
-assert 0.0 < _Ts < 1e-3, f"my_euler_step = {_Ts!r}: expected a simulation step Ts in s, 0 < Ts < 1 ms"
+assert 0.0 < _Ts < 1e-3, f"my_euler_step = {_Ts!r}: expected a model step Ts in s, 0 < Ts < 1 ms"
 assert _step_error(_Ts) <= 0.01 + 1e-9, (
     f"at Ts = {_Ts * 1e6:.2f} us the Euler step response is {100 * _step_error(_Ts):.2f} % off"
 )
